@@ -280,6 +280,14 @@ class Swimmer:
         # d/dth1 of column 2 minus d/dth2 of column 1, minus the bracket of the columns
         return dA1[:, 1] - dA2[:, 0] - se2.bracket(A[:, 0], A[:, 1])
 
+    # -- tables -----------------------------------------------------------------------------
+    def table(self, **kwargs):
+        """The shipped or cached connection table of this swimmer (built, with progress, if neither
+        exists).  See :func:`gaitopt.tables.get_table` for the options."""
+        from .tables import get_table
+
+        return get_table(self, **kwargs)
+
     # -- impulse ----------------------------------------------------------------------------
     def link_velocities(self, theta: ArrayLike, dtheta: ArrayLike, xi3: ArrayLike) -> NDArray:
         """Body velocities of all links ``Xi = B xi_3 + Z theta'`` (eq. 2.6)."""
