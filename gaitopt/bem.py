@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import scipy.linalg as sla
+from scipy.linalg import lapack
 from numpy.typing import NDArray
 
 from .geometry import Ellipse
@@ -42,6 +42,9 @@ RATE = 2.5
 #: smallest and largest number of Laurent terms per body
 MIN_TERMS = 4
 MAX_TERMS = 600
+
+
+_getrf, _getrs = lapack.dgetrf, lapack.dgetrs
 
 
 class OverlapError(ValueError):
@@ -103,34 +106,39 @@ def _self_block(n_terms: int) -> tuple[NDArray, NDArray, NDArray]:
     return S, P, t
 
 
-def auto_terms(ellipses: Sequence[Ellipse], tol: float = DEFAULT_TOL, samples: int = 128) -> list[int]:
-    """Number of Laurent terms per body for a tail below ``tol``.
+def auto_terms(ellipses: Sequence[Ellipse], tol: float = DEFAULT_TOL, samples: int = 96) -> list[int]:
+    """Number of Laurent terms per body for a relative added-mass error below ``tol``.
 
     ``N_k = ceil(log(1/tol) / (RATE log(rho_k)))`` with ``rho_k`` the smallest ``|zeta_k|`` over
     sampled boundary points of the other bodies.  Raises :class:`OverlapError` if a sampled
     point of one body lies inside another.
     """
-    bodies = [_Body.from_ellipse(e) for e in ellipses]
+    return _auto_terms([_Body.from_ellipse(e) for e in ellipses], tol, samples)
+
+
+def _auto_terms(bodies: list[_Body], tol: float, samples: int = 96) -> list[int]:
+    if len(bodies) == 1:
+        return [MIN_TERMS]
     t = 2.0 * np.pi * np.arange(samples) / samples
     pts = [b.boundary(t) for b in bodies]
     out = []
     for k, bk in enumerate(bodies):
-        rho = np.inf
-        for j, zj in enumerate(pts):
-            if j != k:
-                rho = min(rho, float(np.min(np.abs(bk.zeta(zj)))))
-        if len(bodies) == 1:
-            out.append(MIN_TERMS)
-            continue
+        others = [j for j in range(len(bodies)) if j != k]
+        za = np.abs(bk.zeta(np.concatenate([pts[j] for j in others])))
+        rho = float(np.min(za))
         if rho <= 1.0 + 1e-12:
-            j = int(np.argmin([np.inf if j == k else np.min(np.abs(bk.zeta(z))) for j, z in enumerate(pts)]))
-            raise OverlapError(f"bodies {j} and {k} overlap or touch")
+            j = others[int(np.argmin(za)) // samples]
+            raise OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
         # The true singularities of the other bodies' fields lie inside them, beyond the
         # sampled boundary, and the added mass (an energy) converges faster than the field:
-        # measured decay ~rho^(-2.8 N); 2.5 keeps a margin (benchmarks, tests/test_bem.py).
+        # measured decay ~rho^(-2.8 N); RATE = 2.5 keeps a margin (tests/test_bem.py).
         n = int(np.ceil(np.log(1.0 / tol) / (RATE * np.log(rho))))
         out.append(int(np.clip(n, MIN_TERMS, MAX_TERMS)))
     return out
+
+
+#: a rigid motion of one body: (velocity of the centroid as a complex number, angular velocity)
+Motion = tuple[complex, float]
 
 
 def added_mass(
@@ -139,8 +147,9 @@ def added_mass(
     terms: int | Sequence[int] | None = None,
     tol: float = DEFAULT_TOL,
     symmetrize: bool = True,
-) -> NDArray:
-    """Fluid added-mass matrix of a set of disjoint rigid ellipses.
+    motions: Sequence[Sequence[Motion]] | None = None,
+):
+    """Fluid added-mass matrix of a set of disjoint rigid ellipses (and its shape derivatives).
 
     Parameters
     ----------
@@ -150,15 +159,20 @@ def added_mass(
         Fluid density.
     terms
         Laurent terms per body (an int for all, or one per body).  Default: chosen per body by
-        :func:`auto_terms` for the tolerance ``tol``.
+        :func:`auto_terms` for the relative error ``tol``.
     tol
-        Target size of the neglected tail when ``terms`` is None.
+        Target relative error when ``terms`` is None.
     symmetrize
         Return ``(M + M.T) / 2`` (the raw matrix is symmetric to discretisation accuracy).
+    motions
+        Optional list of configuration velocities, each a list with one ``(dc, dphi)`` per body
+        (centroid velocity as a complex number in the common frame, angular velocity).  For
+        each, the exact derivative of the discrete added-mass matrix along that motion is
+        returned too (differentiating the collocation system: one extra back-substitution).
 
     Returns
     -------
-    ndarray, shape (3N, 3N)
+    ndarray, shape (3N, 3N), or (M, [dM, ...]) when ``motions`` is given
         Blocks in each ellipse's own frame, order (u, v, omega) per body, rotation about the
         centroid.
 
@@ -172,72 +186,133 @@ def added_mass(
     ellipses = list(ellipses)
     if not ellipses:
         raise ValueError("added_mass needs at least one ellipse")
+    bodies = [_Body.from_ellipse(e) for e in ellipses]
     if terms is None:
-        nk = auto_terms(ellipses, tol)
+        nk = _auto_terms(bodies, tol)
     elif np.isscalar(terms):
         nk = [int(terms)] * len(ellipses)
     else:
         nk = [int(n) for n in terms]
     if len(nk) != len(ellipses) or min(nk) < 2:
         raise ValueError(f"terms must give at least 2 terms per body, got {nk}")
-    M = _added_mass(ellipses, rho, nk)
-    return 0.5 * (M + M.T) if symmetrize else M
+    sys = _System(bodies, nk, rho)
+    M = sys.added_mass()
+    dMs = [sys.derivative(m) for m in motions] if motions is not None else []
+    T = sys.frame_fix()
+    if T is not None:
+        M = T.T @ M @ T
+        dMs = [T.T @ d @ T for d in dMs]
+    if symmetrize:
+        M = 0.5 * (M + M.T)
+        dMs = [0.5 * (d + d.T) for d in dMs]
+    return (M, dMs) if motions is not None else M
 
 
-def _added_mass(ellipses: list[Ellipse], rho: float, nk: list[int]) -> NDArray:
-    bodies = [_Body.from_ellipse(e) for e in ellipses]
-    K = len(bodies)
-    sizes = [2 * n + 1 for n in nk]
-    off = np.concatenate([[0], np.cumsum(sizes)])
-    ntot = int(off[-1])
-    S = np.empty((ntot, ntot))
-    P = np.empty((ntot, ntot))
-    R = np.zeros((ntot, 3 * K))
-    G = np.zeros((3 * K, ntot))
-    nodes = []
-    for l, bl in enumerate(bodies):
-        Sl, Pl, t = _self_block(nk[l])
-        nodes.append(bl.boundary(t))
-        rl = slice(off[l], off[l + 1])
-        S[rl, rl] = Sl
-        P[rl, rl] = Pl
-        a, b = bl.a, bl.b
-        c, s = np.cos(t), np.sin(t)
-        # stream function of each unit rigid mode of body l on its own boundary (own frame)
-        R[rl, 3 * l + 0] = b * s
-        R[rl, 3 * l + 1] = -a * c
-        R[rl, 3 * l + 2] = -0.5 * (a * a * c * c + b * b * s * s)
-        # generalised normals n_j ds / dt for the trapezoidal rule
-        w = -rho * 2.0 * np.pi / sizes[l]
-        G[3 * l + 0, rl] = w * b * c
-        G[3 * l + 1, rl] = w * a * s
-        G[3 * l + 2, rl] = w * 0.5 * (a * a - b * b) * np.sin(2.0 * t)
-    for l in range(K):
-        rl = slice(off[l], off[l + 1])
+class _System:
+    """The collocation system of one configuration: assembly, solve, shape derivatives."""
+
+    def __init__(self, bodies: list[_Body], nk: list[int], rho: float) -> None:
+        self.bodies, self.nk, self.rho = bodies, nk, rho
+        K = len(bodies)
+        sizes = [2 * n + 1 for n in nk]
+        off = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        ntot = int(off[-1])
+        self.off = off
+        S = np.zeros((ntot, ntot))
+        P = np.zeros((ntot, ntot))
+        R = np.zeros((ntot, 3 * K))
+        G = np.zeros((3 * K, ntot))
+        self.nodes = []
+        for l, bl in enumerate(bodies):
+            Sl, Pl, t = _self_block(nk[l])
+            self.nodes.append(bl.boundary(t))
+            rl = slice(off[l], off[l + 1])
+            S[rl, rl] = Sl
+            P[rl, rl] = Pl
+            a, b = bl.a, bl.b
+            c, s = np.cos(t), np.sin(t)
+            # stream function of each unit rigid mode of body l on its own boundary (own frame)
+            R[rl, 3 * l + 0] = b * s
+            R[rl, 3 * l + 1] = -a * c
+            R[rl, 3 * l + 2] = -0.5 * (a * a * c * c + b * b * s * s)
+            # generalised normals n_j ds/dt, weighted for the trapezoidal rule, times -rho
+            w = -rho * 2.0 * np.pi / sizes[l]
+            G[3 * l + 0, rl] = w * b * c
+            G[3 * l + 1, rl] = w * a * s
+            G[3 * l + 2, rl] = w * 0.5 * (a * a - b * b) * np.sin(2.0 * t)
+        # cross blocks: body k's basis at the nodes of all other bodies, one map per body
+        self.cross = {}
         for k, bk in enumerate(bodies):
-            if k == l:
+            others = [l for l in range(K) if l != k]
+            if not others:
                 continue
-            zeta = bk.zeta(nodes[l])
+            z = np.concatenate([self.nodes[l] for l in others])
+            zl = (z - bk.zc) / bk.rot
+            c = bk.c
+            root = np.sqrt(zl - c) * np.sqrt(zl + c)
+            zeta = (zl + root) / (bk.a + bk.b)
             if np.min(np.abs(zeta)) <= 1.0:
-                raise OverlapError(f"bodies {k} and {l} overlap or touch")
-            inv = 1.0 / zeta
-            pw = np.cumprod(np.broadcast_to(inv[:, None], (inv.size, nk[k])), axis=1)
+                ends = np.cumsum([off[l + 1] - off[l] for l in others])
+                j = others[int(np.searchsorted(ends, int(np.argmin(np.abs(zeta))), side="right"))]
+                raise OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
             n = nk[k]
+            pw = np.cumprod(np.broadcast_to((1.0 / zeta)[:, None], (zeta.size, n)), axis=1)
             c0 = off[k]
-            S[rl, c0 : c0 + n] = pw.imag
-            S[rl, c0 + n : c0 + 2 * n] = pw.real
-            S[rl, c0 + 2 * n] = 0.0
-            P[rl, c0 : c0 + n] = pw.real
-            P[rl, c0 + n : c0 + 2 * n] = -pw.imag
-            P[rl, c0 + 2 * n] = 0.0
-    X = sla.lu_solve(sla.lu_factor(S, overwrite_a=True, check_finite=False), R, check_finite=False)
-    M = G @ (P @ X)
-    # bring turned bodies (a < b on input) back to their own frame: u_int = v, v_int = -u
-    for l, bl in enumerate(bodies):
-        if bl.turned:
-            T = np.zeros((3 * K, 3 * K))
-            T[np.arange(3 * K), np.arange(3 * K)] = 1.0
-            blk = slice(3 * l, 3 * l + 3)
-            T[blk, blk] = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
-            M = T.T @ M @ T
-    return M
+            start = 0
+            for l in others:
+                m = off[l + 1] - off[l]
+                rows = slice(off[l], off[l + 1])
+                blk = pw[start : start + m]
+                S[rows, c0 : c0 + n] = blk.imag
+                S[rows, c0 + n : c0 + 2 * n] = blk.real
+                P[rows, c0 : c0 + n] = blk.real
+                P[rows, c0 + n : c0 + 2 * n] = -blk.imag
+                self.cross[(l, k)] = (blk, zl[start : start + m], root[start : start + m])
+                start += m
+        self.P, self.G = P, G
+        # LAPACK directly: the scipy wrappers' overhead is comparable to the solve at this size
+        lu, piv, info = _getrf(S, overwrite_a=True)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"singular collocation matrix (getrf info {info})")
+        self.lu = (lu, piv)
+        self.X = _getrs(lu, piv, R)[0]
+
+    def added_mass(self) -> NDArray:
+        return self.G @ (self.P @ self.X)
+
+    def derivative(self, motion: Sequence[Motion]) -> NDArray:
+        """Derivative of the (unsymmetrised) added mass along a rigid motion of each body."""
+        off, nk = self.off, self.nk
+        dS = np.zeros_like(self.P)
+        dP = np.zeros_like(self.P)
+        for (l, k), (blk, zl, root) in self.cross.items():
+            dcl, wl = motion[l]
+            dck, wk = motion[k]
+            if dcl == 0 and wl == 0 and dck == 0 and wk == 0:
+                continue
+            bk = self.bodies[k]
+            z = self.nodes[l]
+            dz = dcl + 1j * wl * (z - self.bodies[l].zc)
+            dzl = (dz - dck) / bk.rot - 1j * wk * zl
+            n = nk[k]
+            # d zeta^-n = -n zeta^-n dzeta/zeta, and dzeta/dz' = zeta / root
+            d = -(np.arange(1, n + 1)[None, :]) * blk * (dzl / root)[:, None]
+            rows = slice(off[l], off[l + 1])
+            c0 = off[k]
+            dS[rows, c0 : c0 + n] = d.imag
+            dS[rows, c0 + n : c0 + 2 * n] = d.real
+            dP[rows, c0 : c0 + n] = d.real
+            dP[rows, c0 + n : c0 + 2 * n] = -d.imag
+        dX = -_getrs(*self.lu, dS @ self.X)[0]
+        return self.G @ (dP @ self.X + self.P @ dX)
+
+    def frame_fix(self) -> NDArray | None:
+        """Map from input frames to the internal (a >= b) frames, or None if all agree."""
+        K = len(self.bodies)
+        if not any(b.turned for b in self.bodies):
+            return None
+        T = np.eye(3 * K)
+        for l, bl in enumerate(self.bodies):
+            if bl.turned:  # internal frame turned by +90 degrees: u_int = v, v_int = -u
+                T[3 * l : 3 * l + 3, 3 * l : 3 * l + 3] = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+        return T

@@ -19,6 +19,7 @@ and the reduced (locked, zero-impulse) shape metric is
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,8 +31,6 @@ from .geometry import Ellipse, distance_lower_bound, ellipse_distance, link_pose
 HYDRODYNAMICS = ("coupled", "decoupled")
 #: default minimum allowed gap between any two links, in units of the semi-minor axis b
 DEFAULT_CLEARANCE_FACTOR = 0.5
-#: finite-difference step (radians) for the curvature, 4th-order central differences
-FD_STEP = 1e-3
 
 
 class InvalidShapeError(ValueError):
@@ -175,6 +174,10 @@ class Swimmer:
     # -- inertia ----------------------------------------------------------------------------
     def body_inertia(self) -> NDArray:
         """Block-diagonal rigid-body inertia of the links (neutrally buoyant)."""
+        return self._body_inertia.copy()
+
+    @cached_property
+    def _body_inertia(self) -> NDArray:
         el = self.ellipses((0.0, 0.0))
         n = len(el)
         out = np.zeros((3 * n, 3 * n))
@@ -249,27 +252,64 @@ class Swimmer:
         Mr = Z.T @ IZ - (B.T @ IZ).T @ np.linalg.solve(B.T @ I @ B, B.T @ IZ)
         return 0.5 * (Mr + Mr.T)
 
-    def connection_and_derivatives(self, theta: ArrayLike, check: bool = True, h: float = FD_STEP):
-        """``A``, ``dA/dth1``, ``dA/dth2`` (4th-order central differences, fixed BEM terms)."""
+    def _link_motions(self, theta: NDArray) -> list[list[tuple[complex, float]]]:
+        """d(pose)/d(theta_i) of every physical link (centroid velocity, angular velocity)."""
+        t1, t2 = theta
+        l = self.l
+        zero = (0j, 0.0)
+        m1 = [(complex(-l * np.sin(t1), -l * np.cos(t1)), -1.0), zero] + [zero] * (self.links - 2)
+        m2 = [zero, (complex(l * np.sin(t2), l * np.cos(t2)), -1.0)] + [zero] * (self.links - 2)
+        return [m1, m2]
+
+    def _dB(self, theta: NDArray) -> list[NDArray]:
+        """Derivatives of ``B = [Ad_{x_j^-1}]`` with respect to theta1 and theta2 (analytic)."""
+        poses = link_poses(theta, self.l, self.links)
+        out = []
+        for i, motion in enumerate(self._link_motions(theta)):
+            dB = np.zeros((3 * self.links, 3))
+            for j, (dc, dphi) in enumerate(motion):
+                if dc == 0 and dphi == 0:
+                    continue
+                px, py, phi = poses[j]
+                c, s = np.cos(phi), np.sin(phi)
+                # Ad_{x^-1} = [[c, s, s px - c py], [-s, c, c px + s py], [0, 0, 1]]
+                dB[3 * j : 3 * j + 3] = [
+                    [-s * dphi, c * dphi, dphi * (c * px + s * py) + s * dc.real - c * dc.imag],
+                    [-c * dphi, -s * dphi, dphi * (-s * px + c * py) + c * dc.real + s * dc.imag],
+                    [0.0, 0.0, 0.0],
+                ]
+            out.append(dB)
+        return out
+
+    def connection_and_derivatives(self, theta: ArrayLike, check: bool = True):
+        """``A``, ``dA/dth1``, ``dA/dth2`` at one shape.
+
+        The derivatives are exact derivatives of the discrete connection: the BEM system is
+        differentiated along the links' motions (:func:`gaitopt.bem.added_mass` with
+        ``motions``), and ``B`` analytically; then
+        ``dA = I_loc^-1 (dB^T I Z + B^T dI Z - dI_loc A)``.
+        """
         th = np.asarray(theta, dtype=float)
         if check:
             self.check_shape(th)
-        terms = self.bem_terms(th)
-        if terms is not None:
-            # the stencil may reach slightly closer shapes: resolve them like the centre,
-            # with a margin, so that the discretisation is the same smooth function of theta
-            terms = [int(np.ceil(1.1 * n)) for n in terms]
-
-        def A(t):
-            return self._connection_from_inertia(t, self.total_inertia(t, check=False, terms=terms))
-
-        A0 = A(th)
-        d = []
-        for i in range(2):
-            e = np.zeros(2)
-            e[i] = h
-            d.append((8.0 * (A(th + e) - A(th - e)) - (A(th + 2 * e) - A(th - 2 * e))) / (12.0 * h))
-        return A0, d[0], d[1]
+        el = self.ellipses(th)
+        if self.hydrodynamics == "coupled":
+            try:
+                Mf, dMf = added_mass(el, self.rho, tol=self.tol, motions=self._link_motions(th))
+            except OverlapError as err:
+                raise InvalidShapeError(f"invalid shape theta=({th[0]:.6g}, {th[1]:.6g}): {err}") from None
+        else:
+            Mf = self.fluid_added_mass(th)
+            dMf = [np.zeros_like(Mf), np.zeros_like(Mf)]
+        I = self.body_inertia() + Mf
+        B, Z = self._B_Z(th)
+        Iloc = B.T @ I @ B
+        A = np.linalg.solve(Iloc, B.T @ I @ Z)
+        out = [A]
+        for dB, dI in zip(self._dB(th), dMf):
+            dIloc = dB.T @ I @ B + B.T @ dI @ B + B.T @ I @ dB
+            out.append(np.linalg.solve(Iloc, dB.T @ I @ Z + B.T @ dI @ Z - dIloc @ A))
+        return out[0], out[1], out[2]
 
     def curvature(self, theta: ArrayLike, check: bool = True) -> NDArray:
         """Curvature ``gamma(theta)`` of eq. (4.2)-(4.3), shape (..., 3), order (u, v, omega)."""
