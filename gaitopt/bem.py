@@ -30,15 +30,15 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.linalg import lapack
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 from .geometry import Ellipse
 
 #: default target relative error of the added mass (sets the per-body number of terms)
 DEFAULT_TOL = 1e-10
 #: assumed convergence exponent: error ~ rho^(-RATE N) (calibrated conservatively)
-RATE = 2.5
+RATE = 2.0
 #: smallest and largest number of Laurent terms per body
 MIN_TERMS = 4
 MAX_TERMS = 600
@@ -131,7 +131,10 @@ def _auto_terms(bodies: list[_Body], tol: float, samples: int = 96) -> list[int]
             raise OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
         # The true singularities of the other bodies' fields lie inside them, beyond the
         # sampled boundary, and the added mass (an energy) converges faster than the field:
-        # measured decay ~rho^(-2.8 N); RATE = 2.5 keeps a margin (tests/test_bem.py).
+        # Calibrated against the independent Nystrom solution (results/bem_convergence.md, made
+        # by benchmarks/bem_convergence.py): RATE = 2.5 gave errors up to 3.1x tol at the default
+        # tol and 7.3x at 1e-12 (two links far apart: few terms, error prefactor > 1); RATE = 2.0
+        # stays below 0.2x tol for tol 1e-6..1e-12 (also tests/test_bem.py).
         n = int(np.ceil(np.log(1.0 / tol) / (RATE * np.log(rho))))
         out.append(int(np.clip(n, MIN_TERMS, MAX_TERMS)))
     return out

@@ -136,18 +136,24 @@ def point_ellipse_signed_distance(e: Ellipse, z: ArrayLike) -> NDArray:
     if swap:
         a, b = b, a
     inside = (x / a) ** 2 + (y / b) ** 2 < 1.0
-    # bracket for F(t) = (a x/(t+a^2))^2 + (b y/(t+b^2))^2 - 1, decreasing for t > -b^2
-    lo = -b * b + b * y
-    hi = -b * b + np.sqrt(a * a * x * x + b * b * y * y)
+    if a == b:  # circle (the bisection below would divide 0 by 0 at its centre)
+        return np.hypot(x, y) - a
+    # bracket for F(u) = (a x/(u+a^2-b^2))^2 + (b y/u)^2 - 1, decreasing for u > 0, in the
+    # shifted multiplier u = t + b^2 so that tiny y (u ~ b y) keeps full relative precision
+    c2 = a * a - b * b
+    lo = b * y
+    hi = np.sqrt(a * a * x * x + b * b * y * y)
     ypos = y > 0
-    for _ in range(120):
+    for _ in range(300):
         mid = 0.5 * (lo + hi)
-        f = (a * x / (mid + a * a)) ** 2 + np.where(ypos, (b * y / np.where(ypos, mid + b * b, 1.0)) ** 2, 0.0) - 1.0
+        f = (a * x / (mid + c2)) ** 2 + np.where(ypos, (b * y / np.where(ypos, mid, 1.0)) ** 2, 0.0) - 1.0
         lo = np.where(f > 0, mid, lo)
         hi = np.where(f > 0, hi, mid)
-    t = 0.5 * (lo + hi)
-    X = a * a * x / (t + a * a)
-    Y = np.where(ypos, b * b * y / np.where(ypos, t + b * b, 1.0), 0.0)
+        if np.all(hi - lo <= 4e-16 * hi):
+            break
+    u = 0.5 * (lo + hi)
+    X = a * a * x / (u + c2)
+    Y = np.where(ypos, b * b * y / np.where(ypos, u, 1.0), 0.0)
     # degenerate y = 0 inside the evolute: closest point off the axis
     degenerate = (~ypos) & (x < (a * a - b * b) / a)
     Xd = a * a * x / (a * a - b * b) if a != b else np.zeros_like(x)
