@@ -42,6 +42,9 @@ RATE = 2.0
 #: smallest and largest number of Laurent terms per body
 MIN_TERMS = 4
 MAX_TERMS = 600
+#: version of the BEM's numerical results: bump it whenever a change alters computed values, so
+#: that cached connection tables (gaitopt.tables, whose key includes it) are rebuilt
+BEM_VERSION = 1
 
 
 _getrf, _getrs = lapack.dgetrf, lapack.dgetrs

@@ -265,7 +265,7 @@ class Swimmer:
         """Derivatives of ``B = [Ad_{x_j^-1}]`` with respect to theta1 and theta2 (analytic)."""
         poses = link_poses(theta, self.l, self.links)
         out = []
-        for i, motion in enumerate(self._link_motions(theta)):
+        for _i, motion in enumerate(self._link_motions(theta)):
             dB = np.zeros((3 * self.links, 3))
             for j, (dc, dphi) in enumerate(motion):
                 if dc == 0 and dphi == 0:

@@ -3,7 +3,25 @@
 Both faces evaluate the *same* tensor-product B-spline: the coefficients are computed once by
 scipy (FITPACK interpolation, ``s = 0``) and handed to ``casadi.Function.bspline`` with the same
 knots, so the two agree to rounding (tests/test_surrogate.py).  CasADi's spline is zero outside
-its knots, which is why tables cover the optimiser's box with a margin.
+its knots, which is why tables cover the optimiser's box with a margin.  CasADi's B-spline node
+evaluates in ``MX`` graphs only (it has no ``SX`` expansion): call the Functions on ``MX``
+symbols, e.g. map them over all collocation points and feed their values to an ``SX`` function
+(gaitopt/ocp.py does this); first and second derivatives are exact (B-spline derivatives).
+
+Refinement patches.  Where links 1 and 2 approach tip to tip (C-shapes, ``|theta2 - theta1|``
+near 4.2 for the paper's body) the connection changes on a scale of a few hundredths of a
+radian, far finer than the rest of shape space needs.  A table then adds *patches*: bicubic
+splines on rectangles of the rotated coordinates
+
+    p = theta2 - theta1,   q = theta1 + theta2,
+
+sampled finely across the contact arc (p) and more coarsely along it (q), blended in as
+
+    f(theta) = f_base(theta) + sum_k w_k(theta) (f_k(p, q) - f_base(theta)),
+    w_k = bump(p) bump(q),
+
+with C2 piecewise-cubic bumps (B-splines, 0 outside the patch, 1 on its core), so that ``f`` is
+C2 and both faces still evaluate identical splines (:class:`PatchedSpline`).
 """
 
 from __future__ import annotations
@@ -69,6 +87,147 @@ class GridSpline:
         return ca.Function.bspline(name, [self.tx.tolist(), self.ty.tolist()], flat.tolist(), [3, 3], self.m, {})
 
 
+def rotated(theta: ArrayLike) -> NDArray:
+    """Patch coordinates ``(p, q) = (theta2 - theta1, theta1 + theta2)`` of shapes (..., 2)."""
+    th = np.asarray(theta, dtype=float)
+    return np.stack([th[..., 1] - th[..., 0], th[..., 0] + th[..., 1]], axis=-1)
+
+
+def unrotated(pq: ArrayLike) -> NDArray:
+    """Shapes ``theta`` of patch coordinates ``(p, q)`` (inverse of :func:`rotated`)."""
+    pq = np.asarray(pq, dtype=float)
+    return np.stack([0.5 * (pq[..., 1] - pq[..., 0]), 0.5 * (pq[..., 1] + pq[..., 0])], axis=-1)
+
+
+class Bump:
+    """C2 piecewise-cubic bump: 0 below ``x0``, rising to 1 at ``x1``, 1 up to ``x2``, 0 from ``x3``.
+
+    A cubic B-spline with clamped ends and coefficients ``(0, 0, 0, 1, 1, 1, 1, 0, 0, 0)``: the
+    three zero coefficients at each end make value, slope and curvature vanish there, so the
+    extension by zero is C2.  CasADi evaluates the same B-spline (zero outside its knots).
+
+    Examples
+    --------
+    >>> w = Bump(0.0, 1.0, 2.0, 3.0)
+    >>> [round(float(w(x)), 12) for x in (-1.0, 0.0, 1.5, 3.0)]
+    [0.0, 0.0, 1.0, 0.0]
+    """
+
+    def __init__(self, x0: float, x1: float, x2: float, x3: float) -> None:
+        from scipy.interpolate import BSpline
+
+        x0, x1, x2, x3 = (float(v) for v in (x0, x1, x2, x3))
+        if not (x0 < x1 <= x2 < x3):
+            raise ValueError(f"bump needs x0 < x1 <= x2 < x3, got {(x0, x1, x2, x3)}")
+        self.ramp = (x0, x1, x2, x3)
+        r, f = (x1 - x0) / 3.0, (x3 - x2) / 3.0
+        inner = [x0 + r, x0 + 2 * r, x1] + ([x2] if x2 > x1 else []) + [x2 + f, x2 + 2 * f]
+        self.t = np.array([x0] * 4 + inner + [x3] * 4)
+        self.c = np.zeros(self.t.size - 4)
+        self.c[3:-3] = 1.0
+        self._sp = BSpline(self.t, self.c, 3, extrapolate=False)
+
+    def __call__(self, x: ArrayLike, nu: int = 0) -> NDArray:
+        v = self._sp(np.asarray(x, dtype=float), nu=nu)
+        return np.nan_to_num(v, nan=0.0)
+
+    def casadi(self, name: str):
+        import casadi as ca
+
+        return ca.Function.bspline(name, [self.t.tolist()], self.c.tolist(), [3], 1, {})
+
+
+class Patch:
+    """A bicubic spline on a rectangle of ``(p, q)`` (:func:`rotated`) with its blending weight.
+
+    Parameters
+    ----------
+    p, q
+        Patch axes (increasing).
+    values
+        Samples, shape (np, nq, m).
+    p_ramp, q_ramp
+        ``(x0, x1, x2, x3)`` of the weight's bumps in ``p`` and ``q`` (inside the axes' span).
+    """
+
+    def __init__(self, p, q, values, p_ramp, q_ramp) -> None:
+        self.spline = GridSpline(p, q, values)
+        self.bp = Bump(*p_ramp)
+        self.bq = Bump(*q_ramp)
+        for name, ax, ramp in (("p", self.spline.x, p_ramp), ("q", self.spline.y, q_ramp)):
+            if ramp[0] < ax[0] - 1e-12 or ramp[3] > ax[-1] + 1e-12:
+                raise ValueError(f"patch weight support {ramp} leaves the {name} axis [{ax[0]}, {ax[-1]}]")
+
+    def weight(self, pq: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """``w``, ``dw/dp``, ``dw/dq`` at patch coordinates (..., 2)."""
+        bp, bq = self.bp(pq[..., 0]), self.bq(pq[..., 1])
+        return bp * bq, self.bp(pq[..., 0], 1) * bq, bp * self.bq(pq[..., 1], 1)
+
+
+class PatchedSpline:
+    """A base :class:`GridSpline` over ``theta`` blended with refinement :class:`Patch` es.
+
+    ``f = f_base + sum_k w_k (f_k - f_base)``; with no patches it is the base spline.  Values
+    and first derivatives in numpy; :meth:`casadi` builds the same function in CasADi.
+    """
+
+    def __init__(self, base: GridSpline, patches=()) -> None:
+        self.base = base
+        self.patches = list(patches)
+        for pt in self.patches:
+            if pt.spline.m != base.m:
+                raise ValueError("patch and base splines must have the same number of fields")
+
+    @property
+    def m(self) -> int:
+        return self.base.m
+
+    def __call__(self, p: ArrayLike, dx: int = 0, dy: int = 0) -> NDArray:
+        """Values (``dx = dy = 0``) or a first partial derivative at shapes (..., 2) -> (..., m)."""
+        if dx + dy > 1:
+            raise ValueError("patched splines give values and first derivatives only")
+        th = np.asarray(p, dtype=float)
+        out = self.base(th, dx, dy)
+        if not self.patches:
+            return out
+        flat = th.reshape(-1, 2)
+        res = out.reshape(-1, self.m)
+        f0 = self.base(flat) if dx + dy else res.copy()
+        pq = rotated(flat)
+        for pt in self.patches:
+            w, wp, wq = pt.weight(pq)
+            k = np.nonzero(w != 0.0)[0] if dx + dy == 0 else np.nonzero((w != 0.0) | (wp != 0.0) | (wq != 0.0))[0]
+            if k.size == 0:
+                continue
+            fk = pt.spline(pq[k])
+            if dx + dy == 0:
+                res[k] += w[k, None] * (fk - f0[k])
+                continue
+            # d/dtheta1 = -d/dp + d/dq, d/dtheta2 = d/dp + d/dq
+            sgn = -1.0 if dx else 1.0
+            dfk = sgn * pt.spline(pq[k], dx=1) + pt.spline(pq[k], dy=1)
+            dw = sgn * wp[k] + wq[k]
+            res[k] += dw[:, None] * (fk - f0[k]) + w[k, None] * (dfk - self.base(flat[k], dx, dy))
+        return res.reshape(out.shape)
+
+    def casadi(self, name: str):
+        """A CasADi Function ``theta (2x1) -> (m x 1)``."""
+        import casadi as ca
+
+        fb = self.base.casadi(f"{name}_base")
+        if not self.patches:
+            return fb
+        th = ca.MX.sym("theta", 2)
+        p, q = th[1] - th[0], th[0] + th[1]
+        f0 = fb(th)
+        out = f0
+        for k, pt in enumerate(self.patches):
+            fk = pt.spline.casadi(f"{name}_patch{k}")
+            w = pt.bp.casadi(f"{name}_wp{k}")(p) * pt.bq.casadi(f"{name}_wq{k}")(q)
+            out = out + w * (fk(ca.vertcat(p, q)) - f0)
+        return ca.Function(name, [th], [out], ["theta"], [name])
+
+
 #: order of the connection's components in the spline: column-major (CasADi's reshape order)
 _A_INDEX = [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1)]
 
@@ -86,19 +245,44 @@ class Surrogate:
     distance
         Optional callable ``theta (..., 2) -> (..., npairs)`` of smooth pair distances, and
         ``distance_casadi`` its CasADi counterpart, supplied by the table.
+    clearance
+        The smallest allowed pair distance (``swimmer.clearance``), kept as
+        ``clearance_required``.
+    patches
+        Optional refinement patches: objects with attributes ``p``, ``q`` (axes), ``A``,
+        ``gamma``, ``metric`` (samples on the ``(p, q)`` grid, shapes as above) and ``p_ramp``,
+        ``q_ramp`` (the blending bumps), see :class:`PatchedSpline`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = np.linspace(-1.0, 1.0, 6)
+    >>> A = np.zeros((6, 6, 3, 2)); A[..., 2, 0] = 1.0
+    >>> s = Surrogate(g, g, A, np.zeros((6, 6, 3)), np.tile(np.eye(2), (6, 6, 1, 1)))
+    >>> float(np.round(s.connection([0.1, 0.2])[2, 0], 12))
+    1.0
     """
 
-    def __init__(self, theta1, theta2, A, gamma, metric, distance=None, distance_casadi=None, clearance=0.0):
-        A = np.asarray(A, dtype=float)
-        gamma = np.asarray(gamma, dtype=float)
-        metric = np.asarray(metric, dtype=float)
+    def __init__(self, theta1, theta2, A, gamma, metric, distance=None, distance_casadi=None, clearance=0.0, patches=()):
         self.theta1 = np.asarray(theta1, dtype=float)
         self.theta2 = np.asarray(theta2, dtype=float)
-        self._A = GridSpline(self.theta1, self.theta2, np.stack([A[:, :, i, j] for i, j in _A_INDEX], axis=-1))
-        self._gamma = GridSpline(self.theta1, self.theta2, gamma)
-        self._M = GridSpline(
-            self.theta1, self.theta2, np.stack([metric[:, :, 0, 0], metric[:, :, 1, 0], metric[:, :, 1, 1]], axis=-1)
-        )
+        self.patches = list(patches)
+
+        def fields(A, gamma, metric):
+            A, gamma, metric = (np.asarray(v, dtype=float) for v in (A, gamma, metric))
+            return (
+                np.stack([A[:, :, i, j] for i, j in _A_INDEX], axis=-1),
+                gamma,
+                np.stack([metric[:, :, 0, 0], metric[:, :, 1, 0], metric[:, :, 1, 1]], axis=-1),
+            )
+
+        base = fields(A, gamma, metric)
+        pf = [fields(pt.A, pt.gamma, pt.metric) for pt in self.patches]
+        splines = []
+        for k in range(3):
+            patches_k = [Patch(pt.p, pt.q, f[k], pt.p_ramp, pt.q_ramp) for pt, f in zip(self.patches, pf)]
+            splines.append(PatchedSpline(GridSpline(self.theta1, self.theta2, base[k]), patches_k))
+        self._A, self._gamma, self._M = splines
         self._distance = distance
         self._distance_casadi = distance_casadi
         self.clearance_required = float(clearance)
