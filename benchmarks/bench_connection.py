@@ -140,11 +140,15 @@ def run(quick: bool = False, log=print) -> dict:
     # suffice on these shapes is not a guarantee elsewhere
     ours = [r for r in rows if r["method"] == "bem_tol" and r["rel_error"] <= GOAL_ERROR]
     best = min(ours, key=lambda r: r["ms_per_eval"]) if ours else None
+    best_cpu = min(ours, key=lambda r: r["cpu_ms_per_eval"]) if ours else None
     goal = {
         "target_rel_error": GOAL_ERROR,
         "target_ms": GOAL_MS,
         "fastest_ours_meeting_error": best,
         "met": bool(best is not None and best["ms_per_eval"] < GOAL_MS),
+        # process CPU time: what the wall time would be without other jobs on the machine
+        "fastest_ours_meeting_error_cpu": best_cpu,
+        "met_cpu_time": bool(best_cpu is not None and best_cpu["cpu_ms_per_eval"] < GOAL_MS),
     }
     panels_at_10 = next(r for r in pan if r["resolution"] == 10)
     reference_info = {

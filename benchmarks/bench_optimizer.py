@@ -73,7 +73,10 @@ def common_start(problem, surrogate):
 
 
 def _ipopt_counts(ocp: GaitOCP) -> dict:
-    stats = ocp._solver.stats()  # the call counts are only in the solver's stats
+    solver = getattr(ocp, "_solver", None)  # the call counts are only in the IPOPT solver's stats
+    if solver is None:
+        return {}
+    stats = solver.stats()
     return {k[len("n_call_"):]: int(v) for k, v in stats.items() if k.startswith("n_call_nlp")}
 
 
@@ -370,7 +373,8 @@ def scaling(quick: bool, repeats: int, rtol: float | None, log=print) -> dict:
         bem = bem_check(problem, sol, sol.trajectory.theta, rtol) if rtol is not None else {"target_error": None}
         rows_t.append({
             "subsample": k,
-            "variant": "shipped (base + patches)" if k == 0 else f"base grid only, every {k}. line",
+            "variant": {0: "shipped (base grid + patches)", 1: "base grid only"}.get(k, f"base grid, every {k}th line"
+                                                                               .replace("2th", "2nd")),
             "patches": len(getattr(s, "patches", []) or []),
             "step": float(s.theta1[1] - s.theta1[0]),
             "grid": [len(s.theta1), len(s.theta2)],

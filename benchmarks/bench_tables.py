@@ -14,7 +14,7 @@ extrapolated**, with everything except the BEM samples measured for real:
    (``intercept + slope * n``: the intercept is the worker-pool start-up, the slope the cost per
    shape), and added to the measured time of everything else.
 
-This runs once with ``workers=1`` and once with all cores.  ``--quick`` does the same on a
+The subsets are timed with ``workers=1`` and with all cores, interleaved within each call.  ``--quick`` does the same on a
 coarser grid without refinement patches (so its totals are not the shipped table's).
 
 The floor: at each subset shape, one dense LU factorisation and solve of the BEM's collocation
@@ -58,10 +58,15 @@ def _guarded_task(swimmer, points):
 
 
 class _Interceptor:
-    """Stands in for ``tables.sample_physics`` during a build: model values + timed BEM subsets."""
+    """Stands in for ``tables.sample_physics`` during a build: model values + timed BEM subsets.
 
-    def __init__(self, real, model: Surrogate, subset: int, rng: np.random.Generator) -> None:
+    Each call times the real BEM sampling on two random subsets of the requested shapes, once
+    per worker count, interleaved (serial and parallel see the same shapes and the same load).
+    """
+
+    def __init__(self, real, model: Surrogate, subset: int, worker_counts, rng: np.random.Generator) -> None:
         self.real, self.model, self.subset, self.rng = real, model, subset, rng
+        self.worker_counts = list(worker_counts)
         self.calls: list[dict] = []
         self.inside_s = 0.0
 
@@ -72,65 +77,63 @@ class _Interceptor:
         m2 = min(self.subset, n)
         m1 = max(1, m2 // 2)
         pick = self.rng.permutation(n)
-        timings = []
-        for m, sel in ((m1, pick[:m1]), (m2, pick[m1 : m1 + m2] if n >= m1 + m2 else pick[:m2])):
-            _GUARD["open"] = True
-            try:
-                t = time.perf_counter()
-                self.real(swimmer, pts[sel], workers=workers, executor=executor, progress=False)
-                timings.append((m, time.perf_counter() - t))
-            finally:
-                _GUARD["open"] = False
-        (a, ta), (b, tb) = timings
-        slope = (tb - ta) / (b - a) if b > a else tb / b
-        intercept = max(ta - slope * a, 0.0)
-        if slope <= 0:  # noise: fall back to the plain mean cost
-            slope, intercept = tb / b, 0.0
-        self.calls.append({
-            "label": label,
-            "shapes": n,
-            "subset_sizes": [a, b],
-            "subset_s": [ta, tb],
-            "per_shape_ms": 1e3 * slope,
-            "startup_s": intercept,
-            "estimated_s": intercept + slope * n,
-            "sample": pts[pick[:m2]],
-        })
+        sizes = ((m1, pick[:m1]), (m2, pick[m1 : m1 + m2] if n >= m1 + m2 else pick[:m2]))
+        timings = {w: [] for w in self.worker_counts}
+        for m, sel in sizes:
+            for w in self.worker_counts:
+                _GUARD["open"] = True
+                try:
+                    t = time.perf_counter()
+                    self.real(swimmer, pts[sel], workers=w, progress=False)
+                    timings[w].append((m, time.perf_counter() - t))
+                finally:
+                    _GUARD["open"] = False
+        call = {"label": label, "shapes": n, "subset_sizes": [m1, m2], "sample": pts[pick[:m2]], "by_workers": {}}
+        for w, ((a, ta), (b, tb)) in timings.items():
+            slope = (tb - ta) / (b - a) if b > a else tb / b
+            intercept = max(ta - slope * a, 0.0)
+            if slope <= 0:  # noise: fall back to the plain mean cost
+                slope, intercept = tb / b, 0.0
+            call["by_workers"][w] = {"subset_s": [ta, tb], "per_shape_ms": 1e3 * slope, "startup_s": intercept,
+                                     "estimated_s": intercept + slope * n}
+        self.calls.append(call)
         out = (self.model.connection(pts), self.model.curvature(pts), self.model.metric(pts))
         self.inside_s += time.perf_counter() - t0
         return out
 
 
-def _stubbed_build(sw: Swimmer, shipped, theta_range, step, workers: int, subset: int, seed: int,
+def _stubbed_build(sw: Swimmer, shipped, theta_range, step, worker_counts, subset: int, seed: int,
                    patches: bool = True) -> dict:
+    """One real build with intercepted BEM sampling; estimates for every worker count."""
     model = Surrogate(shipped.theta1, shipped.theta2, shipped.A, shipped.gamma, shipped.metric)
-    stub = _Interceptor(_tables.sample_physics, model, subset, np.random.default_rng(seed))
+    stub = _Interceptor(_tables.sample_physics, model, subset, worker_counts, np.random.default_rng(seed))
     _tables.sample_physics = stub
     _tables._physics_task = _guarded_task
     try:
         t0 = time.perf_counter()
-        tab = _tables.Table.build(sw, theta_range, step, workers=workers, progress=False, patches=patches)
+        tab = _tables.Table.build(sw, theta_range, step, workers=1, progress=False, patches=patches)
         wall = time.perf_counter() - t0
     finally:
         _tables.sample_physics = stub.real
         _tables._physics_task = _REAL_TASK
     if not stub.calls:
         raise RuntimeError("Table.build no longer samples through tables.sample_physics: update bench_tables.py")
-    other = wall - stub.inside_s
-    bem = sum(c["estimated_s"] for c in stub.calls)
+    other = wall - stub.inside_s  # masks, fill, error estimate, patches' geometry, pair distances
     n = sum(c["shapes"] for c in stub.calls)
-    return {
-        "workers": workers,
-        "other_phases_s": other,
-        "bem_estimated_s": bem,
-        "bem_shapes": n,
-        "full_table_s": other + bem,
-        "measured_s": stub.inside_s + other,
-        "ms_per_valid_shape": 1e3 * bem / max(n, 1),
-        "calls": [{k: v for k, v in c.items() if k != "sample"} for c in stub.calls],
-        "_samples": np.concatenate([c["sample"] for c in stub.calls]),
-        "_table": tab,
-    }
+    runs = {}
+    for w in worker_counts:
+        bem = sum(c["by_workers"][w]["estimated_s"] for c in stub.calls)
+        runs[w] = {
+            "workers": w,
+            "other_phases_s": other,
+            "bem_estimated_s": bem,
+            "bem_shapes": n,
+            "full_table_s": other + bem,
+            "ms_per_valid_shape": 1e3 * bem / max(n, 1),
+            "calls": [{"label": c["label"], "shapes": c["shapes"], "subset_sizes": c["subset_sizes"],
+                       **c["by_workers"][w]} for c in stub.calls],
+        }
+    return {"runs": runs, "wall_s": wall, "samples": np.concatenate([c["sample"] for c in stub.calls]), "table": tab}
 
 
 def floor(sw: Swimmer, shapes, repeats: int) -> dict:
@@ -175,15 +178,12 @@ def run(quick: bool = False, log=print, swimmer: Swimmer | None = None, shipped=
     cores = os.cpu_count() or 1
     log(f"  shipped grid [{lo:g}, {hi:g}] step {step:g}; timing a build at step {build_step:g}")
     # quick: a coarse grid without refinement patches (a patch for so coarse a grid exceeds its size limit)
-    serial = _stubbed_build(sw, shipped, (lo, hi), build_step, 1, subset, seed=0, patches=not quick)
+    res = _stubbed_build(sw, shipped, (lo, hi), build_step, [1, cores], subset, seed=0, patches=not quick)
+    serial, par = res["runs"][1], res["runs"][cores]
+    tab, samples = res["table"], res["samples"]
     log(f"  serial: {serial['full_table_s']:.1f} s (BEM {serial['bem_estimated_s']:.1f} s for {serial['bem_shapes']} "
         f"shapes, other {serial['other_phases_s']:.1f} s)")
-    par = _stubbed_build(sw, shipped, (lo, hi), build_step, cores, subset, seed=0, patches=not quick)
     log(f"  {cores} workers: {par['full_table_s']:.1f} s")
-    tab = serial.pop("_table")
-    par.pop("_table")
-    samples = serial.pop("_samples")
-    par.pop("_samples")
     nfl = FLOOR_SHAPES_QUICK if quick else FLOOR_SHAPES_FULL
     fl = floor(sw, samples[np.random.default_rng(2).permutation(len(samples))[:nfl]], 3 if quick else 5)
     log(f"  floor: LU {fl['lu_ms']:.3f} ms (n~{fl['median_unknowns']:g}); entry {fl['entry_ms']:.3f} ms = {fl['ratio']:.1f}x")
@@ -197,10 +197,12 @@ def run(quick: bool = False, log=print, swimmer: Swimmer | None = None, shipped=
             "per_call": subset,
             "how": (f"`Table.build` ran for real on the {'coarse quick' if quick else 'shipped'} grid "
                     f"(step {build_step:g}) except the BEM, which was timed on random subsets of {subset // 2} and "
-                    f"{subset} of the shapes each sampling call asked for ({serial['bem_shapes']} shapes in all) and "
-                    "extrapolated linearly (pool start-up + cost per shape); everything else is measured."),
+                    f"{subset} of the shapes each sampling call asked for ({serial['bem_shapes']} shapes in all), serial "
+                    f"and with {cores} workers interleaved on the same shapes, and extrapolated linearly (pool start-up "
+                    "+ cost per shape); everything else is measured (once: those phases run in one process)."),
         },
         "shipped_meta": {k: shipped.meta.get(k) for k in ("build_seconds", "workers", "computed_nodes", "built")},
+        "build_wall_s": res["wall_s"],
         "serial": serial,
         "parallel": par,
         "floor": fl,

@@ -6,8 +6,9 @@ import datetime as _dt
 
 
 def _f(v, fmt=".3g") -> str:
+    """A table cell: None (a non-finite number in the JSON) as 'nan', floats with ``fmt``."""
     if v is None:
-        return "–"
+        return "nan"
     if isinstance(v, float):
         return format(v, fmt)
     return str(v)
@@ -82,6 +83,11 @@ def _connection(rows: list[dict], det: dict) -> list[str]:
     else:
         lines += ["", f"Goal (relative error {goal['target_rel_error']:.0e} in under {goal['target_ms']:g} ms): {verdict} — "
                   "no `tol` setting reached the error."]
+    bc = goal.get("fastest_ours_meeting_error_cpu")
+    if bc:
+        lines += ["", f"In process CPU time (roughly what the wall time would be on an otherwise idle machine): "
+                  f"{bc['cpu_ms_per_eval']:.3f} ms at tol = {bc['resolution']:.0e} — the goal "
+                  + ("would be met." if goal["met_cpu_time"] else "would still be missed.")]
     pan = [r for r in rows if r["method"] == "source_panels"]
     if len(pan) >= 2:
         a, b = pan[-2], pan[-1]
@@ -124,13 +130,15 @@ def _tables(t: dict) -> list[str]:
         "",
     ]
     rows = [
-        ["serial (workers=1)", t["serial"]["measured_s"], t["serial"]["other_phases_s"], t["serial"]["bem_shapes"],
-         t["serial"]["ms_per_valid_shape"], t["serial"]["full_table_s"]],
-        [f"all cores (workers={t['parallel']['workers']})", t["parallel"]["measured_s"], t["parallel"]["other_phases_s"],
-         t["parallel"]["bem_shapes"], t["parallel"]["ms_per_valid_shape"], t["parallel"]["full_table_s"]],
+        ["serial (workers=1)", t["serial"]["other_phases_s"], t["serial"]["bem_shapes"],
+         t["serial"]["ms_per_valid_shape"], t["serial"]["bem_estimated_s"], t["serial"]["full_table_s"]],
+        [f"all cores (workers={t['parallel']['workers']})", t["parallel"]["other_phases_s"],
+         t["parallel"]["bem_shapes"], t["parallel"]["ms_per_valid_shape"], t["parallel"]["bem_estimated_s"],
+         t["parallel"]["full_table_s"]],
     ]
-    lines += _table(["run", "this run [s]", "non-BEM phases [s]", "BEM shapes", "ms per BEM shape (wall)",
-                     "full build, extrapolated [s]"], rows)
+    lines += _table(["run", "non-BEM phases, measured [s]", "BEM shapes", "ms per BEM shape (wall)",
+                     "BEM, extrapolated [s]", "full build [s]"], rows)
+    lines += ["", f"(This benchmark's own build with the timed subsets took {t['build_wall_s']:.0f} s.)"]
     fl = t["floor"]
     lines += [
         "",
@@ -171,7 +179,7 @@ def _optimizer(rows: list[dict], det: dict) -> list[str]:
          "status ours / baseline", "verified ours / baseline"],
         [[r["problem"], r["ours_s"], r["ours_solve_only_s"], r["baseline_s"], f"{r['speedup']:.2f}×",
           f"{r['speedup_cpu']:.2f}×",
-          format(r["ours_cost"], ".6g"), format(r["baseline_cost"], ".6g"), r["ours_target_error"],
+          _f(r["ours_cost"], ".6g"), _f(r["baseline_cost"], ".6g"), r["ours_target_error"],
           r["baseline_target_error"], f"{r['ours_model_evaluations']} ({r['ours_connection_points']})",
           f"{r['baseline_model_evaluations']} ({r['baseline_connection_points']})",
           f"{r['ours_status']} ({r['ours_iterations']} it) / {'ok' if r['baseline_success'] else r['baseline_status']} "
@@ -211,15 +219,15 @@ def _scaling(s: dict) -> list[str]:
     lines += _table(
         ["intervals N", "variables", "build + solve [s]", "build [s]", "solve [s]", "iterations", "cost", "status"],
         [[r["intervals"], r["variables"], r["total_s"], r["build_s"], r["solve_s"], r["iterations"],
-          format(r["cost"], ".8g"), r["status"]] for r in s["intervals"]],
+          _f(r["cost"], ".8g"), r["status"]] for r in s["intervals"]],
     )
     lines += ["", "Against the table resolution (the shipped table, then its base grid alone and subsampled: the same "
               "samples, a coarser spline; the same pair-distance functions):", ""]
     lines += _table(
         ["table", "base step", "base grid", "build + solve [s]", "solve [s]", "iterations", "cost", "BEM target error",
          "status"],
-        [[r["variant"], r["step"], f"{r['grid'][0]}×{r['grid'][1]}", r["total_s"], r["solve_s"], r["iterations"],
-          format(r["cost"], ".8g"), r["bem_target_error"], r["status"]] for r in s["table_resolution"]],
+        [[r["variant"].replace("2th", "2nd"), r["step"], f"{r['grid'][0]}×{r['grid'][1]}", r["total_s"], r["solve_s"], r["iterations"],
+          _f(r["cost"], ".8g"), r["bem_target_error"], r["status"]] for r in s["table_resolution"]],
     )
     return lines
 
@@ -243,7 +251,10 @@ def summary(res: dict) -> list[str]:
                + f"; the source-panel method of Kanso et al. / sysplotter (10 panels per ellipse) takes "
                f"{p10['ms_per_eval']:.2f} ms with {p10['rel_error']:.0%} error; the decoupled model "
                f"{dec['ms_per_eval']:.2f} ms with {dec['rel_error']:.0%} error.  Goal 1e-8 in < 1 ms: "
-               + ("**met**." if det["goal"]["met"] else "**missed**."))
+               + ("**met**" if det["goal"]["met"] else "**missed**") + " in wall time"
+               + (f" (in CPU time {det['goal']['fastest_ours_meeting_error_cpu']['cpu_ms_per_eval']:.2f} ms: "
+                  + ("met" if det["goal"]["met_cpu_time"] else "missed") + ")."
+                  if det["goal"].get("fastest_ours_meeting_error_cpu") else "."))
         out.append(txt)
     if "tables" in res:
         t = res["tables"]
@@ -254,8 +265,10 @@ def summary(res: dict) -> list[str]:
                    f"LU of the BEM's size ({t['floor']['lu_ms']:.2f} ms).")
     if "optimizer" in res:
         g = res["optimizer_details"]["goal"]
-        parts = [f"{r['problem']} {r['speedup']:.1f}× (cost {r['ours_cost']:.4g} vs {r['baseline_cost']:.4g}, BEM target "
-                 f"error {r['ours_target_error']:.0e} vs {r['baseline_target_error']:.0e})" for r in res["optimizer"]]
+        parts = [f"{r['problem']} {_f(r['speedup'], '.1f')}× (cost {_f(r['ours_cost'], '.4g')} vs "
+                 f"{_f(r['baseline_cost'], '.4g')}, BEM target error {_f(r['ours_target_error'], '.0e')} vs "
+                 f"{_f(r['baseline_target_error'], '.0e')}"
+                 + ("" if r.get("baseline_passed", True) else ", baseline failed") + ")" for r in res["optimizer"]]
         out.append("- **Optimal gaits**, IPOPT collocation vs Fourier-series SLSQP on the same surrogate and start, "
                    "speed-up (build + solve against SLSQP): " + "; ".join(parts)
                    + ".  Goal ≥ 10× at equal or lower cost: " + ("**met**." if g["met"] else "**missed**."))
@@ -268,11 +281,11 @@ def summary(res: dict) -> list[str]:
 
 def markdown(res: dict) -> str:
     """The report for ``res`` (the benchmarks.json content)."""
-    now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
+    now = res.get("date") or _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
     lines = [
         "# Benchmarks (issue 8)",
         "",
-        f"Generated {now} by `{res['command']}` in {res['wall_s']:.0f} s"
+        f"Measured {now} by `{res['command']}` in {res['wall_s']:.0f} s"
         + (" — **--quick run: fewer resolutions, problems and repeats; not the published numbers**" if res["quick"] else "")
         + ".  Raw numbers: benchmarks.json.",
         "",

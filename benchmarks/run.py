@@ -69,7 +69,8 @@ def blas_threading(quick: bool) -> dict:
 
 
 def run_sections(sections, quick: bool, log=print) -> dict:
-    result: dict = {"quick": quick, "command": "python benchmarks/run.py" + (" --quick" if quick else "")}
+    result: dict = {"quick": quick, "command": "python benchmarks/run.py" + (" --quick" if quick else ""),
+                    "date": time.strftime("%Y-%m-%d %H:%M")}
     t_all = time.perf_counter()
     result["machine"] = machine_info()
     log("BLAS threading check ...")
@@ -111,10 +112,31 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="every code path, fewer resolutions and repeats (smoke test)")
     ap.add_argument("--out", default=str(ROOT / "results"), help="output folder (default: results/)")
     ap.add_argument("--only", default=",".join(SECTIONS), help=f"comma-separated sections (default: all of {','.join(SECTIONS)})")
+    ap.add_argument("--report-only", action="store_true",
+                    help="only rewrite DIR/benchmarks.md and the plot from an existing DIR/benchmarks.json")
     args = ap.parse_args(argv)
+    import json
     from pathlib import Path
 
     from gaitopt._io import write_json, write_text
+
+    if args.report_only:
+        import bench_connection
+        import report
+
+        out = Path(args.out)
+        try:
+            result = json.loads((out / "benchmarks.json").read_text())
+            # results written before the date was recorded: the file's time
+            result.setdefault("date", time.strftime("%Y-%m-%d %H:%M", time.localtime((out / "benchmarks.json").stat().st_mtime)))
+        except (OSError, ValueError) as err:
+            print(f"benchmarks/run.py: --report-only: cannot read {out / 'benchmarks.json'}: {err}", file=sys.stderr)
+            return 2
+        if "connection" in result:
+            bench_connection.plot({"rows": result["connection"]}, out / "benchmarks_connection.png")
+        write_text(out / "benchmarks.md", report.markdown(result))
+        print(f"wrote {out / 'benchmarks.md'} from {out / 'benchmarks.json'}")
+        return 0
 
     sections = [s.strip() for s in args.only.split(",") if s.strip()]
     bad = [s for s in sections if s not in SECTIONS]

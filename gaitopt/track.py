@@ -1,8 +1,8 @@
 """Trajectory tracking in the plane: the paper's adiabatic gait family (section 5) and an optimal-control tracker.
 
 **The tracked point** is the body's centroid (mean of the physical links' centroids; the links
-have equal mass), not the middle link's centroid: the latter sways sideways by about ten length
-units per cycle even in straight swimming, the centroid by a few tenths.
+have equal mass), not the middle link's centroid, which sways sideways by several length units
+per cycle even in straight swimming.
 
 **Adiabatic method** (paper eqs. 5.1-5.5).  The family ``theta = A e^{i phi} + B (1 - i)``
 (5.1) is swept in ``phi`` over one period for several offsets ``B`` by simulating the
@@ -339,7 +339,7 @@ def fit_family(
     --------
     >>> sw = Swimmer(hydrodynamics="decoupled")
     >>> fit = fit_family(sw, sw, 0.5, offsets=np.linspace(-0.6, 0.6, 5), degree=3)
-    >>> abs(fit.offset_for(fit.kappa_fit(0.3))[0] - 0.3) < 1e-6
+    >>> bool(abs(fit.offset_for(fit.kappa_fit(0.3))[0] - 0.3) < 1e-6)
     True
     """
     family = GaitFamily(float(amplitude))
@@ -1087,13 +1087,14 @@ def solve_track(problem: TrackProblem, surrogate=None, log: Callable[[str], None
         f"{plan.cycles():.2f} gait cycles, mean displacement per cycle {path.length() / plan.cycles():.4g}"
         + (f"; curvature beyond the family's range {100 * sat_frac:.1f}% of the time" if sat_frac > 0 else ""))
     results: dict[str, MethodResult] = {}
-    # adiabatic (needed as the optimal tracker's warm start and start state either way)
-    t0 = time.perf_counter()
-    res = run_method("adiabatic", path, sw, plan.shape_path(), plan.start, t, period, model=bem, rtol=problem.rtol,
-                     predicted_model=surrogate, breaks=plan.t)
-    res.info.update({"cycles": plan.cycles(), "saturated_fraction": sat_frac, "offset": plan.offset(t), "omega": plan.omega(t)})
-    timings["adiabatic"] = time.perf_counter() - t0
+    # the adiabatic plan is the optimal tracker's warm start and start state either way
     if "adiabatic" in problem.methods:
+        t0 = time.perf_counter()
+        res = run_method("adiabatic", path, sw, plan.shape_path(), plan.start, t, period, model=bem, rtol=problem.rtol,
+                         predicted_model=surrogate, breaks=plan.t)
+        res.info.update({"cycles": plan.cycles(), "saturated_fraction": sat_frac, "offset": plan.offset(t),
+                         "omega": plan.omega(t)})
+        timings["adiabatic"] = time.perf_counter() - t0
         results["adiabatic"] = res
         m = res.metrics
         say(f"adiabatic: max error {m['max_error']:.4g}, rms {m['rms_error']:.4g}, effort {m['effort']:.4g} "

@@ -101,3 +101,12 @@ def test_quick_benchmark_run_writes_finite_results(tmp_path):
     sc = res["scaling"]
     assert sc["intervals"] and sc["table_resolution"]
     assert all(math.isfinite(r["total_s"]) for r in sc["intervals"] + sc["table_resolution"])
+
+    # the report can be rebuilt from the JSON alone
+    (tmp_path / "benchmarks.md").unlink()
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "run.py"), "--report-only", "--out", str(tmp_path)],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (tmp_path / "benchmarks.md").read_text() == md

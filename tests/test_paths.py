@@ -160,3 +160,15 @@ def test_bad_csv(tmp_path, text, fragment):
     with pytest.raises(UserError) as e:
         path_from_config({"kind": "csv", "file": "bad.csv", "speed": 1.0}, "f.toml", tmp_path)
     assert str(f) in str(e.value) and fragment in str(e.value)
+
+
+def test_smoothing_spline_tames_noisy_points():
+    rng = np.random.default_rng(0)
+    s = np.linspace(0, 200, 81)
+    pts = np.c_[s, 0.2 * rng.standard_normal(s.size)]
+    rough = DesiredPath.from_points(pts, speed=1.0)
+    smooth = path_from_config({"kind": "points", "points": pts.tolist(), "speed": 1.0, "smoothing": 50.0}, "f.toml")
+    k_rough = rough.curvature(np.linspace(0, rough.duration, 2000))
+    k_smooth = smooth.curvature(np.linspace(0, smooth.duration, 2000))
+    assert np.max(np.abs(k_smooth)) < 0.1 * np.max(np.abs(k_rough))
+    assert smooth.length() == pytest.approx(200.0, rel=1e-3)
