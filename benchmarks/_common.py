@@ -17,9 +17,9 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script from anywhere: use this checkout's gaitopt
     sys.path.insert(0, str(ROOT))
 
-from gaitopt import se2  # noqa: E402
-from gaitopt.connection import Swimmer  # noqa: E402
-from gaitopt.geometry import link_poses, link_velocity_jacobian  # noqa: E402
+from gaitopt.physics import se2  # noqa: E402
+from gaitopt.physics.geometry import link_poses, link_velocity_jacobian  # noqa: E402
+from gaitopt.physics.swimmer import Swimmer  # noqa: E402
 
 
 def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int = 1, min_time: float = 0.0) -> dict:
@@ -74,7 +74,7 @@ def connection_from_inertia(swimmer: Swimmer, theta: ArrayLike, I: NDArray) -> N
 
 def shipped_table(swimmer: Swimmer):
     """The shipped table of ``swimmer``; raises instead of building one (a build takes many minutes)."""
-    from gaitopt import tables
+    from gaitopt.surrogate import tables
 
     if tables.shipped_table_path(swimmer) is None:
         raise RuntimeError(

@@ -35,9 +35,10 @@ if str(ROOT) not in sys.path:
 
 import numpy as np  # noqa: E402
 
-from gaitopt import Ellipse, Swimmer, added_mass, bem, isolated_added_mass  # noqa: E402
-from gaitopt._io import write_json, write_text  # noqa: E402
-from gaitopt.nystrom import added_mass_nystrom  # noqa: E402
+from gaitopt import Ellipse, Swimmer, added_mass, isolated_added_mass  # noqa: E402
+from gaitopt.io.atomic import write_json, write_text  # noqa: E402
+from gaitopt.physics import bem  # noqa: E402
+from gaitopt.physics.nystrom import added_mass_nystrom  # noqa: E402
 
 COMMAND = "OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bem_convergence.py"
 BEM_TERMS = [4, 8, 12, 16, 24, 32, 40, 48, 56, 64, 80]
@@ -146,8 +147,8 @@ def markdown(single, multi, tols, seconds):
         f"Command: `{COMMAND}` ({seconds:.0f} s on one core).",
         "",
         "Error = max_ij |M_ij - R_ij| / sqrt(R_ii R_jj) against the reference R named in each table.",
-        "BEM: `gaitopt.bem.added_mass(ellipses, terms=N)` (Laurent terms per body, 2N+1 collocation",
-        "points). Nyström: `gaitopt.nystrom.added_mass_nystrom(ellipses, n=n)` (n nodes per body, Kress",
+        "BEM: `gaitopt.physics.bem.added_mass(ellipses, terms=N)` (Laurent terms per body, 2N+1 collocation",
+        "points). Nyström: `gaitopt.physics.nystrom.added_mass_nystrom(ellipses, n=n)` (n nodes per body, Kress",
         "product quadrature for the log-singular self term).",
         "",
         "## 1. Single ellipse against Lamb's analytic added mass",

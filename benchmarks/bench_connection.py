@@ -3,13 +3,13 @@
 Methods (all give ``A`` through the same reduction, eqs. 2.5-2.9; only the fluid added mass differs):
 
 * ``bem_tol``: the package's spectral method, :class:`gaitopt.Swimmer` with ``tol`` (terms chosen
-  per body by :func:`gaitopt.bem.auto_terms`), timed as ``Swimmer(tol=...).connection(theta,
+  per body by :func:`gaitopt.physics.bem.auto_terms`), timed as ``Swimmer(tol=...).connection(theta,
   check=False)`` (the clearance check is geometry, not hydrodynamics, and is left out for every
   method);
 * ``bem_terms``: the same solver with a fixed number of Laurent terms per body;
 * ``source_panels``: the Kanso et al. 2005 / sysplotter baseline (:mod:`source_panels`), panels
   per ellipse;
-* ``nystrom``: :mod:`gaitopt.nystrom`, the package's independent check (Kress quadrature);
+* ``nystrom``: :mod:`gaitopt.physics.nystrom`, the package's independent check (Kress quadrature);
 * ``decoupled``: isolated-ellipse added masses (the decoupled analytic model), error against the
   *coupled* answer.
 
@@ -25,9 +25,9 @@ import numpy as np
 from _common import connection_from_inertia, median_time, rel_error
 from source_panels import PanelSwimmer
 
-from gaitopt.bem import auto_terms
-from gaitopt.connection import Swimmer
-from gaitopt.nystrom import added_mass_nystrom
+from gaitopt.physics.bem import auto_terms
+from gaitopt.physics.nystrom import added_mass_nystrom
+from gaitopt.physics.swimmer import Swimmer
 
 #: hand-picked shapes: straight, S, C, near-contact C (links 1-2), near-contact links 1-3
 FIXED_SHAPES = [(0.0, 0.0), (1.0, 1.0), (-1.5, 1.5), (-2.0, 2.0), (2.3, 0.3)]
@@ -168,7 +168,7 @@ def plot(result: dict, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gaitopt._io import write_with
+    from gaitopt.io.atomic import write_with
 
     labels = {
         "bem_tol": "gaitopt spectral BEM (tol)",

@@ -2,20 +2,20 @@
 
 Part 3, per problem file (``problems/{rotate_pi4,sideways,segment}.toml``), side by side in one
 process on the same surrogate (the shipped table's) and from the **same start**: the first
-seeded initial loop of :func:`gaitopt.ocp.initial_loops`, turned into the NLP start vector by
+seeded initial loop of :func:`gaitopt.optimal.ocp.initial_loops`, turned into the NLP start vector by
 :meth:`GaitOCP.guess` (which picks the traversal direction and phase); the baseline starts from
 the 4-harmonic least-squares fit of that same shape path.
 
 * time to solution: ours = building the NLP and the IPOPT solver + one IPOPT solve (a fresh
-  :class:`~gaitopt.ocp.GaitOCP` per run, so nothing is cached between runs); baseline = one
+  :class:`~gaitopt.optimal.ocp.GaitOCP` per run, so nothing is cached between runs); baseline = one
   SLSQP run (its set-up is negligible).  Median of ``repeats`` runs, alternating the two;
 * cost: each method's objective (both exact for the path effort: Gauss quadrature of the
   piecewise polynomial, resp. the closed form of the Fourier series), and the common fine-grid
-  Simpson evaluation (:func:`gaitopt.objectives.gait_costs`) as a cross-check;
+  Simpson evaluation (:func:`gaitopt.optimal.objectives.gait_costs`) as a cross-check;
 * target error after re-simulation with the direct BEM (not the surrogate): both gaits sampled
-  on the problem's fine grid and integrated by :func:`gaitopt.simulate` exactly as
-  :meth:`gaitopt.solution.Solution.verify` does, errors by
-  :meth:`~gaitopt.solution.Solution.target_errors` (rotation in radians, displacement relative);
+  on the problem's fine grid and integrated by :func:`gaitopt.physics.motion` exactly as
+  :meth:`gaitopt.optimal.solution.Solution.verify` does, errors by
+  :meth:`~gaitopt.optimal.solution.Solution.target_errors` (rotation in radians, displacement relative);
   ``target_error`` is the larger of the two;
 * model evaluations: for ours IPOPT's counts of NLP function / derivative calls, each of which
   evaluates the spline surrogate at all ``N d`` collocation points; for the baseline the number
@@ -37,12 +37,12 @@ import numpy as np
 from _common import ROOT, shipped_table
 from fourier_sqp import FourierGait, FourierSQP
 
-from gaitopt.clearance import pair_distances
-from gaitopt.connection import InvalidShapeError
-from gaitopt.ocp import GaitOCP, initial_loops
-from gaitopt.problem import load_problem
-from gaitopt.simulate import simulate
-from gaitopt.surrogate import Surrogate
+from gaitopt.optimal.ocp import GaitOCP, initial_loops
+from gaitopt.optimal.problem import load_problem
+from gaitopt.physics.motion import simulate
+from gaitopt.physics.swimmer import InvalidShapeError
+from gaitopt.surrogate.distances import pair_distances
+from gaitopt.surrogate.splines import Surrogate
 
 PROBLEMS = ["rotate_pi4", "sideways", "segment"]
 INTERVALS_FULL = [50, 100, 200, 400]
@@ -165,7 +165,7 @@ def surrogate_dip(problem, surrogate, theta_fn, samples: int = 2001) -> float:
 
 
 def accepted(problem, bem: dict) -> bool:
-    """Passes the verification of :meth:`gaitopt.solution.Solution.verify`: BEM target within the
+    """Passes the verification of :meth:`gaitopt.optimal.solution.Solution.verify`: BEM target within the
     [verify] tolerances and the exact gap at least ``clearance (1 - clearance_tol)``."""
     v = problem.verify
     e = bem["errors"]
@@ -177,7 +177,7 @@ def accepted(problem, bem: dict) -> bool:
 
 def compare(problem, repeats: int, rtol: float, surrogate=None, log=print) -> dict:
     """Our solver against the baseline on one problem (a loaded problem file)."""
-    from gaitopt.objectives import gait_costs
+    from gaitopt.optimal.objectives import gait_costs
 
     name = problem.name
     sur = shipped_table(problem.swimmer).surrogate() if surrogate is None else surrogate

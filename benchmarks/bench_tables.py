@@ -4,9 +4,9 @@ A full build samples the BEM at tens of thousands of shapes, too long to repeat 
 benchmark run on a shared machine.  So the build is **timed on a representative subset and
 extrapolated**, with everything except the BEM samples measured for real:
 
-1. :meth:`gaitopt.tables.Table.build` runs for real on the shipped table's grid (masks, smooth
+1. :meth:`gaitopt.surrogate.tables.Table.build` runs for real on the shipped table's grid (masks, smooth
    fill, error estimate, refinement patches, pair distances: all of it), except that its calls of
-   :func:`gaitopt.tables.sample_physics` are intercepted.  Each intercepted call returns the
+   :func:`gaitopt.surrogate.tables.sample_physics` are intercepted.  Each intercepted call returns the
    values of the shipped table's base spline at the requested shapes (exact at the base nodes,
    so the build finds the same refinement patches), and times the real BEM sampling, with the
    requested ``workers``, on two random subsets of the requested shapes (``m/2`` and ``m``).
@@ -32,10 +32,10 @@ import numpy as np
 import scipy.linalg as sla
 from _common import median_time, shipped_table
 
-from gaitopt import tables as _tables
-from gaitopt.bem import auto_terms
-from gaitopt.connection import Swimmer
-from gaitopt.surrogate import Surrogate
+from gaitopt.physics.bem import auto_terms
+from gaitopt.physics.swimmer import Swimmer
+from gaitopt.surrogate import tables as _tables
+from gaitopt.surrogate.splines import Surrogate
 
 QUICK_STEP = 0.16
 SUBSET_FULL = 400

@@ -39,8 +39,10 @@ for p in (str(ROOT), str(HERE)):
 
 import numpy as np  # noqa: E402
 
-from gaitopt import ShapePath, Swimmer, se2, simulate  # noqa: E402
-from gaitopt._io import write_json, write_text  # noqa: E402
+from gaitopt import ShapePath, Swimmer  # noqa: E402
+from gaitopt.io.atomic import write_json, write_text  # noqa: E402
+from gaitopt.physics import se2  # noqa: E402
+from gaitopt.physics.motion import simulate  # noqa: E402
 
 COMMAND = "OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/paper_rotations.py"
 PAPER = {3: 0.79, 2: 0.99}  # paper sec. 4.4, coupled links

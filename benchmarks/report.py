@@ -48,7 +48,7 @@ def _connection(rows: list[dict], det: dict) -> list[str]:
         "bem_tol": "gaitopt spectral BEM, `tol`",
         "bem_terms": "gaitopt spectral BEM, fixed terms/body",
         "source_panels": "source panels (Kanso 2005 / sysplotter), panels/ellipse",
-        "nystrom": "Nyström BIE (gaitopt.nystrom), nodes/ellipse",
+        "nystrom": "Nyström BIE (gaitopt.physics.nystrom), nodes/ellipse",
         "decoupled": "decoupled analytic model (error vs coupled)",
     }
     ref = det["reference"]

@@ -39,7 +39,7 @@ def blas_threading(quick: bool) -> dict:
     """Single- against multi-threaded BLAS on the BEM connection and on a dense LU, side by side."""
     import scipy.linalg as sla
 
-    from gaitopt.connection import Swimmer
+    from gaitopt.physics.swimmer import Swimmer
 
     cores = os.cpu_count() or 1
     sw = Swimmer()
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
     import json
     from pathlib import Path
 
-    from gaitopt._io import write_json, write_text
+    from gaitopt.io.atomic import write_json, write_text
 
     if args.report_only:
         import bench_connection

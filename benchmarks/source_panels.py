@@ -1,7 +1,7 @@
 """Baseline: constant-strength source-panel added mass (Kanso et al. 2005; sysplotter's coupled mode).
 
 **A benchmark baseline, not used by the package** (gaitopt uses the spectral method of
-:mod:`gaitopt.bem`).  It reimplements the boundary-element approach the paper cites for its
+:mod:`gaitopt.physics.bem`).  It reimplements the boundary-element approach the paper cites for its
 added inertia (Kanso, Marsden, Rowley & Melli-Huber 2005, "Locomotion of articulated bodies in
 a perfect fluid", J. Nonlinear Sci. 15) and that the coupled mode of the Geometric System
 Plotter (sysplotter) follows: each ellipse is replaced by an inscribed polygon of ``n`` straight
@@ -21,7 +21,7 @@ give the added mass by the midpoint rule on the polygon,
 
     M_ij = -rho sum_p phi_i(x_p) n_j(x_p) L_p,
 
-the same definition as :func:`gaitopt.bem.added_mass` (``T = 1/2 U^T M U``, blocks in each
+the same definition as :func:`gaitopt.physics.bem.added_mass` (``T = 1/2 U^T M U``, blocks in each
 ellipse's own frame, order (u, v, omega)).  Both the polygonal geometry and the midpoint rule
 are second order, so the error falls like ``n^-2``.  The influence integrals are the closed
 forms for a straight panel in its own frame (panel along ``xi`` from 0 to ``L``, field point at
@@ -51,8 +51,8 @@ import scipy.linalg as sla
 from _common import connection_from_inertia
 from numpy.typing import ArrayLike, NDArray
 
-from gaitopt.connection import Swimmer
-from gaitopt.geometry import Ellipse
+from gaitopt.physics.geometry import Ellipse
+from gaitopt.physics.swimmer import Swimmer
 
 #: panels per ellipse used by default (Kanso et al. 2005 / sysplotter's coupled mode)
 DEFAULT_PANELS = 10
@@ -150,7 +150,7 @@ def panel_added_mass(ellipses: Sequence[Ellipse], panels: int = DEFAULT_PANELS, 
     -------
     ndarray, shape (3K, 3K)
         Symmetrised added mass, blocks in each ellipse's own frame, order (u, v, omega): the
-        same convention as :func:`gaitopt.bem.added_mass`.
+        same convention as :func:`gaitopt.physics.bem.added_mass`.
 
     Examples
     --------

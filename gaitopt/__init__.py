@@ -3,11 +3,11 @@
 Pipeline: geometry -> bem -> connection -> surrogate -> ocp -> gaits/track -> export/plots -> cli.
 """
 
-from .bem import added_mass, isolated_added_mass
-from .connection import InvalidShapeError, Swimmer
-from .errors import UserError
-from .geometry import Ellipse
-from .simulate import ShapePath, simulate
+from gaitopt.errors import UserError
+from gaitopt.physics.bem import added_mass, isolated_added_mass
+from gaitopt.physics.geometry import Ellipse
+from gaitopt.physics.motion import ShapePath, simulate
+from gaitopt.physics.swimmer import InvalidShapeError, Swimmer
 
 __version__ = "0.1.0"
 

@@ -12,9 +12,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from gaitopt import se2
-from gaitopt.geometry import distance_lower_bound, ellipse_distance, point_ellipse_signed_distance
-from gaitopt.surrogate import GridSpline, Surrogate
+from gaitopt.physics import se2
+from gaitopt.physics.geometry import distance_lower_bound, ellipse_distance, point_ellipse_signed_distance
+from gaitopt.surrogate.splines import GridSpline, Surrogate
 
 
 def _pair_distance(sw, theta, i, j):

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitopt import Ellipse, Swimmer, isolated_added_mass, simulate
+from gaitopt import Ellipse, Swimmer, isolated_added_mass
+from gaitopt.physics.motion import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))

@@ -1,0 +1,478 @@
+"""Gait problem files (``problems/*.toml``): settings dataclasses and strict validation.
+
+A problem file names the swimmer, the gait's transcription (period, intervals, collocation
+degree and scheme, shape bounds, closed loop or open segment), the target motion, the
+objective, the solver settings and the verification tolerances.  Every key is checked: an
+unknown key, a wrong type or an out-of-range value raises :class:`~gaitopt.errors.UserError`
+with one line ``FILE: KEY = VALUE: what is allowed``, which the CLI prints and turns into exit
+status 2.  The format is documented key by key in the README ("Problem files").
+
+Numbers may be written as TOML numbers or as short strings with ``pi``: ``"pi/4"``,
+``"-pi/2"``, ``"2*pi"``, ``"0.5pi"``.
+
+The :class:`SectionReader` and :func:`swimmer_from_section` helpers are public so that other
+problem formats (``gaitopt track``) validate their ``[swimmer]`` section the same way.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from gaitopt.errors import UserError, config_error
+from gaitopt.physics.swimmer import HYDRODYNAMICS, Swimmer
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+OBJECTIVES = ("path", "energy", "torque")
+SCHEMES = ("legendre", "radau")
+#: default shape box |theta_i| <= THETA_MAX (radians), inside the shipped tables' |theta| <= 2.9
+THETA_MAX = 2.6
+_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
+_PI = re.compile(r"^\s*([+-]?)\s*(\d+(?:\.\d*)?|\.\d+)?\s*\*?\s*pi\s*(?:/\s*(\d+(?:\.\d*)?))?\s*$")
+
+
+def parse_number(value: Any) -> float | None:
+    """A float from a TOML number or a ``pi`` expression string; None if it is neither.
+
+    Examples
+    --------
+    >>> parse_number("pi/4") == math.pi / 4, parse_number("-2*pi") == -2 * math.pi, parse_number(0.5)
+    (True, True, 0.5)
+    """
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, str):
+        m = _PI.match(value)
+        if m:
+            sign = -1.0 if m.group(1) == "-" else 1.0
+            factor = float(m.group(2)) if m.group(2) else 1.0
+            divisor = float(m.group(3)) if m.group(3) else 1.0
+            if divisor > 0:
+                return sign * factor * math.pi / divisor
+    return None
+
+
+class SectionReader:
+    """Typed, validated access to one TOML table; :meth:`done` rejects the keys not read.
+
+    Parameters
+    ----------
+    table
+        The parsed TOML table (a dict).
+    file
+        File name for the error messages.
+    prefix
+        Dotted section name (``"gait"``), prefixed to the keys in messages; ``""`` at top level.
+
+    Examples
+    --------
+    >>> r = SectionReader({"T": 2.0}, "p.toml", "gait")
+    >>> r.number("T", 1.0, lo=0.0, lo_open=True)
+    2.0
+    >>> r.done()
+    """
+
+    def __init__(self, table: dict, file: str, prefix: str = "") -> None:
+        if not isinstance(table, dict):
+            raise config_error(file, prefix or "<file>", table, "a TOML table ([section]) is required")
+        self.table, self.file, self.prefix = table, file, prefix
+        self._seen: set[str] = set()
+
+    def key(self, name: str) -> str:
+        return f"{self.prefix}.{name}" if self.prefix else name
+
+    def error(self, name: str, value: Any, allowed: str) -> UserError:
+        return config_error(self.file, self.key(name), value, allowed)
+
+    def has(self, name: str) -> bool:
+        return name in self.table
+
+    def raw(self, name: str, default: Any = None) -> Any:
+        self._seen.add(name)
+        return self.table.get(name, default)
+
+    def section(self, name: str, required: bool = False) -> SectionReader:
+        """The reader of a sub-table (empty when absent and not required)."""
+        self._seen.add(name)
+        if name not in self.table:
+            if required:
+                raise config_error(self.file, self.key(name), None, "this section is required")
+            return SectionReader({}, self.file, self.key(name))
+        value = self.table[name]
+        if not isinstance(value, dict):
+            raise self.error(name, value, "a TOML table ([section]) is required")
+        return SectionReader(value, self.file, self.key(name))
+
+    def number(
+        self,
+        name: str,
+        default: float | None,
+        lo: float | None = None,
+        hi: float | None = None,
+        lo_open: bool = False,
+        hi_open: bool = False,
+        required: bool = False,
+    ) -> float | None:
+        """A finite float (or ``pi`` expression) in ``[lo, hi]`` (open ends on request)."""
+        if name not in self.table:
+            if required:
+                raise self.error(name, None, "this key is required" + _range(lo, hi, lo_open, hi_open))
+            self._seen.add(name)
+            return default
+        value = self.raw(name)
+        x = parse_number(value)
+        ok = x is not None and math.isfinite(x)
+        if ok and lo is not None:
+            ok = x > lo if lo_open else x >= lo
+        if ok and hi is not None:
+            ok = x < hi if hi_open else x <= hi
+        if not ok:
+            raise self.error(name, value, "a finite number (or a string like \"pi/4\")" + _range(lo, hi, lo_open, hi_open))
+        return x
+
+    def integer(self, name: str, default: int | None, lo: int | None = None, hi: int | None = None) -> int | None:
+        if name not in self.table:
+            self._seen.add(name)
+            return default
+        value = self.raw(name)
+        ok = isinstance(value, int) and not isinstance(value, bool)
+        ok = ok and (lo is None or value >= lo) and (hi is None or value <= hi)
+        if not ok:
+            raise self.error(name, value, "an integer" + _range(lo, hi))
+        return int(value)
+
+    def boolean(self, name: str, default: bool) -> bool:
+        if name not in self.table:
+            self._seen.add(name)
+            return default
+        value = self.raw(name)
+        if not isinstance(value, bool):
+            raise self.error(name, value, "true or false is allowed")
+        return value
+
+    def choice(self, name: str, default: str, choices: tuple[str, ...]) -> str:
+        if name not in self.table:
+            self._seen.add(name)
+            return default
+        value = self.raw(name)
+        if value not in choices:
+            raise self.error(name, value, "one of " + ", ".join(f'"{c}"' for c in choices) + " is allowed")
+        return value
+
+    def string(self, name: str, default: str | None, pattern: re.Pattern | None = None, allowed: str = "") -> str | None:
+        if name not in self.table:
+            self._seen.add(name)
+            return default
+        value = self.raw(name)
+        if not isinstance(value, str) or (pattern is not None and not pattern.match(value)):
+            raise self.error(name, value, allowed or "a string is allowed")
+        return value
+
+    def pair(self, name: str, lo: float, hi: float) -> tuple[float, float] | None:
+        """An optional pair of numbers ``[a, b]`` with entries in ``[lo, hi]``."""
+        if name not in self.table:
+            self._seen.add(name)
+            return None
+        value = self.raw(name)
+        vals = [parse_number(v) for v in value] if isinstance(value, list) and len(value) == 2 else [None]
+        if any(v is None or not (lo <= v <= hi) for v in vals):
+            raise self.error(name, value, f"two numbers [theta1, theta2] in [{lo:g}, {hi:g}] are allowed")
+        return (vals[0], vals[1])
+
+    def done(self) -> None:
+        """Raise on the first key that no accessor asked for."""
+        for name in self.table:
+            if name not in self._seen:
+                known = sorted(self._seen)
+                raise self.error(name, self.table[name], "unknown key; allowed here: " + ", ".join(known))
+
+
+def _range(lo=None, hi=None, lo_open=False, hi_open=False) -> str:
+    if lo is None and hi is None:
+        return " is allowed"
+    if hi is None:
+        return f" {'>' if lo_open else '>='} {lo:g} is allowed"
+    if lo is None:
+        return f" {'<' if hi_open else '<='} {hi:g} is allowed"
+    return f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'} is allowed"
+
+
+def swimmer_from_section(reader: SectionReader) -> Swimmer:
+    """The :class:`~gaitopt.Swimmer` described by a ``[swimmer]`` section (defaults: the paper's body).
+
+    Keys: ``links`` (2 or 3), ``semi_major`` (a), ``aspect_ratio`` (a/b), ``hinge_gap``,
+    ``hydrodynamics`` ("coupled" or "decoupled"), ``clearance`` (smallest allowed gap between
+    links, default 0.5 b).  Calls ``reader.done()``.
+
+    Examples
+    --------
+    >>> sw = swimmer_from_section(SectionReader({"links": 2}, "p.toml", "swimmer"))
+    >>> sw.links, sw.hydrodynamics
+    (2, 'coupled')
+    """
+    links = reader.integer("links", 3, 2, 3)
+    a = reader.number("semi_major", 20.0, lo=0.0, lo_open=True)
+    ratio = reader.number("aspect_ratio", 10.0, lo=1.0)
+    gap = reader.number("hinge_gap", 2.0, lo=0.0)
+    hyd = reader.choice("hydrodynamics", "coupled", HYDRODYNAMICS)
+    clearance = reader.number("clearance", None, lo=0.0)
+    reader.done()
+    return Swimmer(links=links, semi_major=a, aspect_ratio=ratio, hinge_gap=gap, hydrodynamics=hyd, clearance=clearance)
+
+
+def parse_swimmer(table: dict, file: str, section: str = "swimmer") -> Swimmer:
+    """:func:`swimmer_from_section` of a raw ``[swimmer]`` table (for other problem formats).
+
+    Examples
+    --------
+    >>> parse_swimmer({"hydrodynamics": "decoupled"}, "track.toml").hydrodynamics
+    'decoupled'
+    """
+    return swimmer_from_section(SectionReader(table, file, section))
+
+
+def read_toml(path: str | Path) -> dict:
+    """Parse a TOML file; a missing file or a syntax error is a one-line :class:`UserError`."""
+    p = Path(path)
+    if not p.is_file():
+        raise UserError(f"{path}: no such problem file")
+    try:
+        with p.open("rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as err:
+        raise UserError(f"{path}: not valid TOML: {err}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise UserError(f"{path}: cannot read: {err}") from None
+
+
+@dataclass(frozen=True)
+class GaitSettings:
+    """How the gait is parametrised and transcribed (section ``[gait]``)."""
+
+    period: float = 2.0 * math.pi
+    """Fixed period (closed loop) or duration (open segment) ``T`` of the gait."""
+    intervals: int = 40
+    """Number ``N`` of collocation intervals of equal length ``T / N``."""
+    degree: int = 3
+    """Degree ``d`` of the collocation polynomials (3 to 9)."""
+    scheme: str = "legendre"
+    """Collocation points: ``"legendre"`` (Gauss) or ``"radau"``."""
+    theta_max: float = THETA_MAX
+    """Shape box ``|theta_1|, |theta_2| <= theta_max`` (radians); must lie inside the table."""
+    closed: bool = True
+    """``true``: a closed loop ``theta(T) = theta(0)`` (a periodic gait, target per cycle);
+    ``false``: an open segment (a trajectory piece, target at time ``T``)."""
+    start: tuple[float, float] | None = None
+    """Optional shape at ``t = 0`` (for a closed loop also at ``t = T``), e.g. straight ``[0, 0]``."""
+    end: tuple[float, float] | None = None
+    """Optional shape at ``t = T`` (open segments only)."""
+    rate_max: float | None = None
+    """Optional joint-rate bound ``|theta_i'| <= rate_max`` (rad per unit time)."""
+    clearance_safety: float = 0.01
+    """The NLP imposes ``d_pq >= clearance (1 + clearance_safety)`` at its points, so that the
+    exact gap between them (and the distance spline's error) stays above the clearance."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """Wanted pose ``s(T) = (x, y, beta)`` of the middle link, in the frame it has at ``t = 0``
+    (section ``[target]``).  Components left out are free; at least one must be given."""
+
+    x: float | None = None
+    """Displacement along the initial body axis (length units of the swimmer)."""
+    y: float | None = None
+    """Sideways displacement (length units)."""
+    beta: float | None = None
+    """Net rotation (radians, counterclockwise)."""
+
+    @property
+    def components(self) -> tuple[int, ...]:
+        """Indices (0 = x, 1 = y, 2 = beta) of the constrained components."""
+        return tuple(i for i, v in enumerate((self.x, self.y, self.beta)) if v is not None)
+
+    def vector(self) -> list[float]:
+        """(x, y, beta) with free components as 0."""
+        return [0.0 if v is None else float(v) for v in (self.x, self.y, self.beta)]
+
+    def as_dict(self) -> dict:
+        return {k: v for k, v in zip(("x", "y", "beta"), (self.x, self.y, self.beta)) if v is not None}
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """IPOPT and multistart settings (section ``[solver]``)."""
+
+    starts: int = 8
+    """Number of multistart initial loops."""
+    seed: int = 0
+    """Seed of the initial loops (start ``k`` uses the generator ``(seed, k)``)."""
+    tol: float = 1e-8
+    """IPOPT's overall convergence tolerance ``tol``."""
+    constr_viol_tol: float = 1e-9
+    """IPOPT's ``constr_viol_tol`` (absolute violation of the constraints, targets included)."""
+    max_iter: int = 1000
+    """IPOPT's iteration limit per start."""
+    print_level: int = 5
+    """IPOPT's ``print_level`` for the log file (0 to 12)."""
+    verbose: bool = False
+    """Show IPOPT's raw output on the terminal (as ``--verbose``)."""
+
+
+@dataclass(frozen=True)
+class VerifySettings:
+    """Re-simulation with the direct BEM connection (section ``[verify]``)."""
+
+    samples: int = 401
+    """Points of the fine uniform output grid (exported, re-simulated, clearance-checked)."""
+    rotation_tol: float = 1e-3
+    """Largest accepted error of the achieved net rotation (radians)."""
+    displacement_tol: float = 1e-3
+    """Largest accepted error of the achieved displacement, relative to the target's
+    displacement norm (or to the hinge distance ``l`` when the target displacement is zero)."""
+    clearance_tol: float = 0.0
+    """Largest accepted dip of the exact link gap below the clearance on the fine grid, as a
+    fraction of the clearance (0: the exact gap must reach the clearance everywhere)."""
+
+
+@dataclass
+class Problem:
+    """A gait optimisation problem (one problem file).
+
+    Examples
+    --------
+    >>> p = Problem.from_dict({"target": {"beta": "pi/4"}})
+    >>> p.objective, p.gait.closed, round(p.target.beta, 6)
+    ('path', True, 0.785398)
+    """
+
+    name: str
+    swimmer: Swimmer
+    gait: GaitSettings = field(default_factory=GaitSettings)
+    target: Target = field(default_factory=Target)
+    objective: str = "path"
+    solver: SolverSettings = field(default_factory=SolverSettings)
+    verify: VerifySettings = field(default_factory=VerifySettings)
+    description: str = ""
+    source: str = "<dict>"
+
+    @classmethod
+    def from_dict(cls, d: dict, source: str = "<dict>") -> Problem:
+        """Validate a parsed problem file; ``source`` names it in error messages."""
+        top = SectionReader(d, source)
+        default_name = Path(source).stem if source != "<dict>" else "problem"
+        name = top.string("name", default_name, _NAME, "letters, digits, '_', '-' and '.' are allowed")
+        description = top.string("description", "")
+        objective = top.choice("objective", "path", OBJECTIVES)
+        swimmer = swimmer_from_section(top.section("swimmer"))
+        gait = _gait(top.section("gait"))
+        target = _target(top.section("target", required=True))
+        solver = _solver(top.section("solver"))
+        verify = _verify(top.section("verify"))
+        top.done()
+        return cls(name, swimmer, gait, target, objective, solver, verify, description, source)
+
+    def as_dict(self) -> dict:
+        """The resolved settings (defaults filled in), JSON-serialisable."""
+        sw = self.swimmer
+        return {
+            "name": self.name,
+            "description": self.description,
+            "source": self.source,
+            "objective": self.objective,
+            "swimmer": {
+                "links": sw.links,
+                "semi_major": sw.semi_major,
+                "aspect_ratio": sw.aspect_ratio,
+                "hinge_gap": sw.hinge_gap,
+                "hydrodynamics": sw.hydrodynamics,
+                "clearance": sw.clearance,
+            },
+            "gait": asdict(self.gait),
+            "target": self.target.as_dict(),
+            "solver": asdict(self.solver),
+            "verify": asdict(self.verify),
+        }
+
+    def with_target(self, **components: float | None) -> Problem:
+        """A copy with a different target (a sweep)."""
+        from dataclasses import replace
+
+        return replace(self, target=Target(**{**asdict(self.target), **components}))
+
+
+def _gait(r: SectionReader) -> GaitSettings:
+    g = GaitSettings(
+        period=r.number("period", GaitSettings.period, lo=0.0, lo_open=True),
+        intervals=r.integer("intervals", GaitSettings.intervals, 4, 2000),
+        degree=r.integer("degree", GaitSettings.degree, 3, 9),
+        scheme=r.choice("scheme", GaitSettings.scheme, SCHEMES),
+        theta_max=r.number("theta_max", THETA_MAX, lo=0.0, hi=math.pi, lo_open=True, hi_open=True),
+        closed=r.boolean("closed", True),
+        start=r.pair("start", -math.pi, math.pi),
+        end=r.pair("end", -math.pi, math.pi),
+        rate_max=r.number("rate_max", None, lo=0.0, lo_open=True),
+        clearance_safety=r.number("clearance_safety", GaitSettings.clearance_safety, lo=0.0, hi=1.0),
+    )
+    r.done()
+    for key in ("start", "end"):
+        v = getattr(g, key)
+        if v is not None and max(abs(v[0]), abs(v[1])) > g.theta_max:
+            raise r.error(key, list(v), f"shapes inside the box |theta_i| <= gait.theta_max = {g.theta_max:g} are allowed")
+    if g.closed and g.end is not None:
+        raise r.error("end", list(g.end), "not allowed for a closed loop (closed = true); use start, or set closed = false")
+    return g
+
+
+def _target(r: SectionReader) -> Target:
+    t = Target(x=r.number("x", None), y=r.number("y", None), beta=r.number("beta", None))
+    r.done()
+    if not t.components:
+        raise config_error(r.file, r.prefix, r.table, "at least one of x, y, beta is required")
+    return t
+
+
+def _solver(r: SectionReader) -> SolverSettings:
+    s = SolverSettings(
+        starts=r.integer("starts", SolverSettings.starts, 1, 1000),
+        seed=r.integer("seed", SolverSettings.seed, 0, 2**63 - 1),
+        tol=r.number("tol", SolverSettings.tol, lo=0.0, hi=1e-2, lo_open=True),
+        constr_viol_tol=r.number("constr_viol_tol", SolverSettings.constr_viol_tol, lo=0.0, hi=1e-2, lo_open=True),
+        max_iter=r.integer("max_iter", SolverSettings.max_iter, 1, 100000),
+        print_level=r.integer("print_level", SolverSettings.print_level, 0, 12),
+        verbose=r.boolean("verbose", False),
+    )
+    r.done()
+    return s
+
+
+def _verify(r: SectionReader) -> VerifySettings:
+    v = VerifySettings(
+        samples=r.integer("samples", VerifySettings.samples, 17, 100001),
+        rotation_tol=r.number("rotation_tol", VerifySettings.rotation_tol, lo=0.0, lo_open=True),
+        displacement_tol=r.number("displacement_tol", VerifySettings.displacement_tol, lo=0.0, lo_open=True),
+        clearance_tol=r.number("clearance_tol", VerifySettings.clearance_tol, lo=0.0, hi=1.0),
+    )
+    r.done()
+    return v
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate a problem file.
+
+    Examples
+    --------
+    >>> p = load_problem("problems/rotate_pi4.toml")  # doctest: +SKIP
+    >>> p.name  # doctest: +SKIP
+    'rotate_pi4'
+    """
+    return Problem.from_dict(read_toml(path), source=str(path))

@@ -1,0 +1,378 @@
+"""A solved gait: sampling, BEM verification, export, and the ``gaitopt solve`` command.
+
+:class:`Solution` holds the collocation solution of :mod:`gaitopt.optimal.ocp`.  Its :attr:`gait`
+samples the shape path on a fine uniform grid and integrates the poses with the surrogate
+through exactly those samples (the same cubic-spline route that ``gaitopt simulate`` takes
+for ``gait.csv``).  :meth:`Solution.verify` repeats that integration with the direct BEM
+connection of the swimmer (not the surrogate), compares the achieved motion with the target,
+and checks the exact link gaps on the fine grid.  :meth:`Solution.export` writes gait.csv,
+gait.json, gait.npz, gait.mat, gait.png and ipopt.log, each atomically.
+
+Exit statuses of ``gaitopt solve``: 0 solved and verified; 1 no start converged (IPOPT's status
+explained in one line, nothing written); 2 bad input; 3 solved but the BEM re-simulation
+misses the target or the clearance (files written, marked failed in gait.json).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from gaitopt.errors import UserError
+from gaitopt.optimal.ocp import SUCCESS, Trajectory, explain_status
+from gaitopt.optimal.problem import Problem, Target
+
+#: integrator settings of the re-simulations through the fine samples.  The cubic spline through
+#: the samples has a knot at every sample, which an 8th-order method resolves with many tiny
+#: steps; RK45 at rtol 1e-8 agrees with DOP853 at 1e-10 to ~1e-7 rad and is 5-10x cheaper.
+SIMULATION = {"method": "RK45", "rtol": 1e-8, "atol": 1e-10}
+
+
+class Solution:
+    """An optimal gait of a :class:`~gaitopt.optimal.problem.Problem`.
+
+    Attributes
+    ----------
+    objective : float
+        Optimal value of the problem's objective (NLP quadrature).
+    status, success, iterations
+        IPOPT's return status, whether it is a converged local minimum, and its iteration count.
+    timings : dict
+        ``build_s`` (NLP + solver), ``solve_s`` (IPOPT, best start), and for multistart
+        ``all_starts_s``, ``wall_s``, ``workers``; ``verify_s`` after :meth:`verify`.
+    local_minima : list of dict
+        Distinct local minima among the converged starts (best first).
+    achieved_bem : ndarray (3,) or None
+        Final pose (x, y, beta) re-simulated with the direct BEM connection (after :meth:`verify`).
+    min_clearance : float or None
+        Smallest exact gap between two links on the fine grid (after :meth:`verify`).
+
+    Examples
+    --------
+    >>> sol = solve_problem(load_problem("problems/rotate_pi4.toml"))  # doctest: +SKIP
+    >>> sol.verify(); sol.passed  # doctest: +SKIP
+    True
+    >>> sol.export("results/rotate_pi4")  # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        surrogate,
+        trajectory: Trajectory,
+        target: Target,
+        objective: float,
+        status: str,
+        iterations: int,
+        constraint_violation: float,
+        timings: dict,
+        log: str = "",
+        nlp_vector=None,
+        multipliers: dict | None = None,
+        label: str = "",
+    ) -> None:
+        self.problem = problem
+        self.surrogate = surrogate
+        self.trajectory = trajectory
+        self.target = target
+        self.objective = float(objective)
+        self.status = status
+        self.success = status in SUCCESS
+        self.iterations = int(iterations)
+        self.constraint_violation = float(constraint_violation)
+        self.timings = dict(timings)
+        self.log = log
+        self.nlp_vector = nlp_vector
+        self.multipliers = multipliers
+        self.label = label
+        self.local_minima: list[dict] = []
+        self.starts: list[dict] = []
+        self.best_start = 0
+        self.achieved_bem: np.ndarray | None = None
+        self.errors: dict | None = None
+        self.passed: bool | None = None
+        self.min_clearance: float | None = None
+        self.verified_with: dict | None = None
+
+    # -- sampling -------------------------------------------------------------------------------
+    @property
+    def explanation(self) -> str:
+        """IPOPT's status in one line."""
+        return explain_status(self.status)
+
+    @cached_property
+    def gait(self):
+        """The gait on the fine uniform grid (``problem.verify.samples`` points), poses from the surrogate."""
+        from gaitopt.io.gaitfile import Gait
+        from gaitopt.physics.motion import simulate
+
+        tr = self.trajectory
+        t = np.linspace(0.0, tr.T, self.problem.verify.samples)
+        theta = tr.theta(t)
+        if self.problem.gait.closed:
+            theta[-1] = theta[0]
+        poses = simulate(self.surrogate, t, theta, **SIMULATION)
+        return Gait(t, theta, tr.dtheta(t), poses)
+
+    @property
+    def achieved_surrogate(self) -> np.ndarray:
+        """Final pose (x, y, beta) integrated with the surrogate through the fine samples."""
+        return self.gait.poses[-1].copy()
+
+    @property
+    def achieved_nlp(self) -> np.ndarray:
+        """Final pose of the NLP's own collocation polynomials."""
+        return self.trajectory.final_pose()
+
+    @cached_property
+    def costs(self) -> dict[str, float]:
+        """All three objectives of this gait on the fine grid (:func:`gaitopt.optimal.objectives.gait_costs`)."""
+        from gaitopt.optimal.objectives import gait_costs
+
+        t = self.gait.t
+        return gait_costs(t, self.gait.theta, self.gait.dtheta, self.surrogate, ddtheta=self.trajectory.ddtheta(t))
+
+    # -- verification ---------------------------------------------------------------------------
+    def target_errors(self, achieved) -> dict:
+        """Errors of ``achieved`` (x, y, beta) against the target, and whether they pass.
+
+        Rotation: ``|beta - beta*|`` (radians).  Displacement: the norm of the error of the
+        targeted x/y components, relative to the norm of their target values (or to the hinge
+        distance ``l`` when those are zero).
+        """
+        v = self.problem.verify
+        comps = self.target.components
+        want = np.array(self.target.vector())
+        out: dict = {}
+        ok = True
+        if 2 in comps:
+            out["rotation_error"] = float(abs(achieved[2] - want[2]))
+            ok &= out["rotation_error"] <= v.rotation_tol
+        xy = [i for i in comps if i < 2]
+        if xy:
+            scale = float(np.linalg.norm(want[xy]))
+            scale = scale if scale > 0 else self.problem.swimmer.l
+            out["displacement_error"] = float(np.linalg.norm(np.asarray(achieved)[xy] - want[xy]) / scale)
+            out["displacement_scale"] = scale
+            ok &= out["displacement_error"] <= v.displacement_tol
+        out["target_met"] = bool(ok)
+        return out
+
+    def verify(self, swimmer=None, **integrator):
+        """Re-simulate the fine-grid gait with the direct BEM connection and check the target.
+
+        Sets :attr:`achieved_bem`, :attr:`errors`, :attr:`min_clearance` and :attr:`passed`
+        (target within the ``[verify]`` tolerances and exact gaps at least
+        ``clearance (1 - clearance_tol)`` at every sample).  Returns ``self``.
+
+        Parameters
+        ----------
+        swimmer
+            The swimmer to simulate (default: the problem's).
+        integrator
+            Overrides of :data:`SIMULATION` passed to :func:`gaitopt.physics.motion.simulate`.
+        """
+        from gaitopt.physics.bem import OverlapError
+        from gaitopt.physics.motion import simulate
+        from gaitopt.physics.swimmer import InvalidShapeError
+
+        sw = self.problem.swimmer if swimmer is None else swimmer
+        t0 = time.perf_counter()
+        g = self.gait
+        gaps = np.array([min(sw.distances(th).values()) for th in g.theta])
+        self.min_clearance = float(gaps.min())
+        self.min_clearance_time = float(g.t[int(np.argmin(gaps))])
+        self.clearance_ok = bool(self.min_clearance >= sw.clearance * (1.0 - self.problem.verify.clearance_tol))
+        try:  # the gap is checked above; the BEM itself only needs the links apart
+            poses = simulate(_Unchecked(sw), g.t, g.theta, **{**SIMULATION, **integrator})
+        except (InvalidShapeError, OverlapError) as err:
+            poses = np.full((g.t.size, 3), np.nan)
+            self.verify_error = str(err)
+        self.bem_poses = poses
+        self.achieved_bem = poses[-1].copy()
+        self.errors = self.target_errors(self.achieved_bem)
+        self.passed = bool(self.success and self.errors["target_met"] and self.clearance_ok)
+        self.verified_with = {"links": sw.links, "hydrodynamics": sw.hydrodynamics, "clearance": sw.clearance}
+        self.timings["verify_s"] = time.perf_counter() - t0
+        return self
+
+    # -- reporting ------------------------------------------------------------------------------
+    def info(self) -> dict:
+        """Everything gait.json records besides the samples (JSON-serialisable)."""
+        d = {
+            "problem": self.problem.as_dict(),
+            "objective": {"name": self.problem.objective, "value": self.objective, "all_costs": self.costs},
+            "target": self.target.as_dict(),
+            "achieved": {
+                "nlp": self.achieved_nlp.tolist(),
+                "surrogate": self.achieved_surrogate.tolist(),
+                "surrogate_errors": self.target_errors(self.achieved_surrogate),
+                "bem": None if self.achieved_bem is None else self.achieved_bem.tolist(),
+                "bem_errors": self.errors,
+                "order": ["x", "y", "beta"],
+            },
+            "verification": None
+            if self.passed is None
+            else {
+                "passed": self.passed,
+                "swimmer": self.verified_with,
+                "rotation_tol": self.problem.verify.rotation_tol,
+                "displacement_tol": self.problem.verify.displacement_tol,
+                "min_clearance": self.min_clearance,
+                "min_clearance_t": self.min_clearance_time,
+                "clearance_required": self.problem.swimmer.clearance,
+                "clearance_ok": self.clearance_ok,
+                "error": getattr(self, "verify_error", None),
+            },
+            "solver": {
+                "status": self.status,
+                "success": self.success,
+                "explanation": self.explanation,
+                "iterations": self.iterations,
+                "constraint_violation": self.constraint_violation,
+                "best_start": self.best_start,
+                "best_start_label": self.label,
+                "starts": self.starts,
+                "local_minima": self.local_minima,
+            },
+            "timings": self.timings,
+            "transcription": {
+                "intervals": self.problem.gait.intervals,
+                "degree": self.problem.gait.degree,
+                "scheme": self.problem.gait.scheme,
+                "variables": None if self.nlp_vector is None else int(np.size(self.nlp_vector)),
+            },
+        }
+        return d
+
+    def summary(self) -> str:
+        """A few lines for the terminal."""
+        lines = [f"{self.problem.name}: {self.problem.objective} J = {self.objective:.8g} ({self.status}, {self.iterations} it)"]
+        names = ("x", "y", "beta")
+        fmt = ", ".join
+        lines.append("  target:     " + fmt(f"{k} = {v:.6g}" for k, v in self.target.as_dict().items()))
+        lines.append("  surrogate:  " + fmt(f"{n} = {v:.6g}" for n, v in zip(names, self.achieved_surrogate)))
+        if self.achieved_bem is not None:
+            errs = ", ".join(f"{k} {v:.2e}" for k, v in self.errors.items() if k.endswith("_error"))
+            lines.append("  BEM:        " + fmt(f"{n} = {v:.6g}" for n, v in zip(names, self.achieved_bem)) + f"  (errors: {errs})")
+            lines.append(
+                f"  clearance:  min gap {self.min_clearance:.4g} (required {self.problem.swimmer.clearance:.4g}); "
+                + ("PASSED" if self.passed else "FAILED")
+            )
+        return "\n".join(lines)
+
+    def figure(self):
+        """The gait figure (:func:`gaitopt.plotting.plots.gait_figure`), poses from the BEM when verified."""
+        from gaitopt.io.gaitfile import Gait
+        from gaitopt.plotting.plots import gait_figure
+
+        g = self.gait
+        poses = getattr(self, "bem_poses", None)
+        shown = Gait(g.t, g.theta, g.dtheta, poses) if poses is not None else g
+        comp = {0: "u", 1: "v", 2: "omega"}[_driving_component(self.target)]
+        title = f"{self.problem.name}: {self.problem.objective} J = {self.objective:.5g}, final pose " + ", ".join(
+            f"{v:.4g}" for v in shown.poses[-1]
+        )
+        return gait_figure(shown, self.problem.swimmer, self.surrogate, title=title, component=comp,
+                           theta_max=self.problem.gait.theta_max)
+
+    def export(self, out_dir) -> dict[str, Path]:
+        """Write gait.csv/json/npz/mat, gait.png and ipopt.log into ``out_dir`` (each atomically).
+
+        Everything is computed before the first file is written, so a failure leaves no
+        partial output.
+        """
+        from gaitopt.io.atomic import write_text, write_with
+        from gaitopt.io.gaitfile import write_gait
+        from gaitopt.plotting.plots import figure_png
+
+        info = self.info()
+        png = figure_png(self.figure())
+        gait = self.gait
+        out = Path(out_dir)
+        paths = write_gait(out, gait, info)
+        paths["png"] = out / "gait.png"
+        write_with(paths["png"], lambda tmp: tmp.write_bytes(png))
+        paths["log"] = out / "ipopt.log"
+        write_text(paths["log"], self.log)
+        return paths
+
+
+class _Unchecked:
+    """The swimmer's connection without the clearance check (the BEM works up to contact)."""
+
+    def __init__(self, swimmer) -> None:
+        self.swimmer = swimmer
+
+    def connection(self, theta):
+        return self.swimmer.connection(theta, check=False)
+
+
+def _driving_component(target: Target) -> int:
+    from gaitopt.optimal.ocp import _component_of_interest
+
+    return _component_of_interest(target)
+
+
+# ---------------------------------------------------------------------------------------------
+# CLI
+# ---------------------------------------------------------------------------------------------
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: a positive integer is allowed")
+    return v
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from gaitopt.optimal.ocp import default_surrogate, solve_problem
+    from gaitopt.optimal.problem import load_problem
+
+    problem = load_problem(args.problem)
+    out = Path(args.out) if args.out else Path("results") / problem.name
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {args.out}: not a folder")
+    t0 = time.perf_counter()
+    surrogate = default_surrogate(problem)
+    t_table = time.perf_counter() - t0
+    print(f"{problem.name}: {problem.swimmer.links}-link {problem.swimmer.hydrodynamics} table loaded ({t_table:.1f} s)")
+    sol = solve_problem(problem, surrogate, starts=args.starts, workers=args.workers, verbose=args.verbose)
+    if not sol.success:
+        print(f"gaitopt: {problem.name}: no start converged: {sol.status}: {sol.explanation}", file=sys.stderr)
+        return 1
+    sol.timings["table_s"] = t_table
+    sol.verify()
+    print(sol.summary())
+    paths = sol.export(out)
+    print(f"wrote {', '.join(p.name for p in paths.values())} to {out}/")
+    if not sol.passed:
+        print(f"gaitopt: {problem.name}: the BEM re-simulation misses the target or the clearance (see {out}/gait.json)",
+              file=sys.stderr)
+        return 3
+    return 0
+
+
+def register_cli(subparsers) -> None:
+    """Add ``gaitopt solve PROBLEM.toml [--out DIR] [--verbose] [--starts N] [--workers N]``."""
+    p = subparsers.add_parser(
+        "solve",
+        help="optimal gait of a problem file (direct collocation + IPOPT, verified with the BEM)",
+        description="Solve a gait problem (problems/*.toml), re-simulate it with the direct BEM connection and "
+        "write gait.csv/json/npz/mat/png and ipopt.log. Exit 0 ok, 1 not converged, 2 bad input, 3 verification failed.",
+    )
+    p.add_argument("problem", help="problem file (TOML), e.g. problems/rotate_pi4.toml")
+    p.add_argument("--out", help="output folder (default results/<problem name>/)")
+    p.add_argument("--verbose", action="store_true", help="show IPOPT's raw output")
+    p.add_argument("--starts", type=_positive_int, help="number of multistart loops (default: solver.starts)")
+    p.add_argument("--workers", type=_positive_int, help="worker processes (default: min(starts, CPUs))")
+    p.set_defaults(func=_cmd_solve)

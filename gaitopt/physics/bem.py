@@ -1,0 +1,324 @@
+"""Added mass of N rigid ellipses in an unbounded planar ideal fluid (spectral boundary method).
+
+Method (README, "The solver").  The complex potential ``w = phi + i psi`` of the flow due to
+any rigid motion of the bodies is written as a sum of one Laurent series per body in that
+body's Joukowski variable ``zeta_k`` (the exterior of ellipse k is the conformal image of
+``|zeta_k| > 1``):
+
+    w(z) = sum_k sum_{n=1}^{N_k} c_{k,n} zeta_k(z)^(-n),
+    z'_k = e^{-i phi_k} (z - z_k) = (a_k + b_k)/2 zeta_k + (a_k - b_k)/2 zeta_k^(-1).
+
+There is no log term: the bodies carry no circulation (Kelvin) and no net source.  The Neumann
+condition ``d phi/dn = (U + Omega x r) . n`` is equivalent on each boundary to the Dirichlet
+condition for the stream function ``psi = U_x y - U_y x - Omega |r|^2 / 2 + C_k`` with one
+unknown constant ``C_k`` per body.  It is imposed by collocation at ``2 N_k + 1`` equispaced
+points of the ellipse parameter ``t`` (``zeta_k = e^{it}`` on the boundary), which makes the
+self block an exact discrete Fourier basis: an isolated ellipse is solved exactly with two
+terms, and interactions converge geometrically, like ``rho^-N`` with ``rho`` the modulus in
+body k's Joukowski plane of the nearest point of the other bodies.  ``N_k`` is chosen per body
+from that modulus for a requested tolerance.
+
+The added mass ``M_ij = -rho_f \\oint phi_i n_j ds`` (n out of the body) is evaluated with the
+periodic trapezoidal rule, exact for the self part and spectrally accurate for the rest.  All
+``3N`` rigid modes are solved with one LU factorisation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import lapack
+
+from gaitopt.physics.geometry import Ellipse
+
+#: default target relative error of the added mass (sets the per-body number of terms)
+DEFAULT_TOL = 1e-10
+#: assumed convergence exponent: error ~ rho^(-RATE N) (calibrated conservatively)
+RATE = 2.0
+#: smallest and largest number of Laurent terms per body
+MIN_TERMS = 4
+MAX_TERMS = 600
+#: version of the BEM's numerical results: bump it whenever a change alters computed values, so
+#: that cached connection tables (gaitopt.surrogate.tables, whose key includes it) are rebuilt
+BEM_VERSION = 1
+
+
+_getrf, _getrs = lapack.dgetrf, lapack.dgetrs
+
+
+class OverlapError(ValueError):
+    """Raised when two bodies overlap or touch."""
+
+
+def isolated_added_mass(e: Ellipse, rho: float = 1.0) -> NDArray:
+    """Analytic added mass of an isolated ellipse in its own frame, (u, v, omega) order.
+
+    ``diag(pi rho b^2, pi rho a^2, pi rho (a^2 - b^2)^2 / 8)`` (Lamb, Hydrodynamics, sec. 72).
+    """
+    a, b = e.a, e.b
+    return rho * np.pi * np.diag([b * b, a * a, (a * a - b * b) ** 2 / 8.0])
+
+
+@dataclass(frozen=True)
+class _Body:
+    """Ellipse normalised to a >= b (a 90-degree turn of the frame otherwise)."""
+
+    a: float
+    b: float
+    zc: complex
+    rot: complex  # e^{i angle} of the (possibly turned) frame
+    turned: bool
+
+    @classmethod
+    def from_ellipse(cls, e: Ellipse) -> _Body:
+        if e.a >= e.b:
+            return cls(e.a, e.b, e.zc, np.exp(1j * e.angle), False)
+        return cls(e.b, e.a, e.zc, np.exp(1j * (e.angle + np.pi / 2)), True)
+
+    @property
+    def c(self) -> float:
+        return float(np.sqrt(max(self.a * self.a - self.b * self.b, 0.0)))
+
+    def boundary(self, t: NDArray) -> NDArray:
+        return self.zc + self.rot * (self.a * np.cos(t) + 1j * self.b * np.sin(t))
+
+    def zeta(self, z: NDArray) -> NDArray:
+        """Exterior inverse Joukowski map: |zeta| > 1 outside the ellipse."""
+        zl = (z - self.zc) / self.rot
+        c = self.c
+        return (zl + np.sqrt(zl - c) * np.sqrt(zl + c)) / (self.a + self.b)
+
+
+@lru_cache(maxsize=256)
+def _self_block(n_terms: int) -> tuple[NDArray, NDArray, NDArray]:
+    """Shape-independent self blocks (stream function and potential rows) and nodes."""
+    m = 2 * n_terms + 1
+    t = 2.0 * np.pi * np.arange(m) / m
+    n = np.arange(1, n_terms + 1)
+    cos, sin = np.cos(np.outer(t, n)), np.sin(np.outer(t, n))
+    # zeta^-n = cos(nt) - i sin(nt); Im(c zeta^-n) = Re c Im(zeta^-n) + Im c Re(zeta^-n)
+    S = np.hstack([-sin, cos, -np.ones((m, 1))])
+    P = np.hstack([cos, sin, np.zeros((m, 1))])
+    S.flags.writeable = False
+    P.flags.writeable = False
+    t.flags.writeable = False
+    return S, P, t
+
+
+def auto_terms(ellipses: Sequence[Ellipse], tol: float = DEFAULT_TOL, samples: int = 96) -> list[int]:
+    """Number of Laurent terms per body for a relative added-mass error below ``tol``.
+
+    ``N_k = ceil(log(1/tol) / (RATE log(rho_k)))`` with ``rho_k`` the smallest ``|zeta_k|`` over
+    sampled boundary points of the other bodies.  Raises :class:`OverlapError` if a sampled
+    point of one body lies inside another.
+    """
+    return _auto_terms([_Body.from_ellipse(e) for e in ellipses], tol, samples)
+
+
+def _auto_terms(bodies: list[_Body], tol: float, samples: int = 96) -> list[int]:
+    if len(bodies) == 1:
+        return [MIN_TERMS]
+    t = 2.0 * np.pi * np.arange(samples) / samples
+    pts = [b.boundary(t) for b in bodies]
+    out = []
+    for k, bk in enumerate(bodies):
+        others = [j for j in range(len(bodies)) if j != k]
+        za = np.abs(bk.zeta(np.concatenate([pts[j] for j in others])))
+        rho = float(np.min(za))
+        if rho <= 1.0 + 1e-12:
+            j = others[int(np.argmin(za)) // samples]
+            raise OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
+        # The true singularities of the other bodies' fields lie inside them, beyond the
+        # sampled boundary, and the added mass (an energy) converges faster than the field:
+        # Calibrated against the independent Nystrom solution (results/bem_convergence.md, made
+        # by benchmarks/bem_convergence.py): RATE = 2.5 gave errors up to 3.1x tol at the default
+        # tol and 7.3x at 1e-12 (two links far apart: few terms, error prefactor > 1); RATE = 2.0
+        # stays below 0.2x tol for tol 1e-6..1e-12 (also tests/test_bem.py).
+        n = int(np.ceil(np.log(1.0 / tol) / (RATE * np.log(rho))))
+        out.append(int(np.clip(n, MIN_TERMS, MAX_TERMS)))
+    return out
+
+
+#: a rigid motion of one body: (velocity of the centroid as a complex number, angular velocity)
+Motion = tuple[complex, float]
+
+
+def added_mass(
+    ellipses: Sequence[Ellipse],
+    rho: float = 1.0,
+    terms: int | Sequence[int] | None = None,
+    tol: float = DEFAULT_TOL,
+    symmetrize: bool = True,
+    motions: Sequence[Sequence[Motion]] | None = None,
+):
+    """Fluid added-mass matrix of a set of disjoint rigid ellipses (and its shape derivatives).
+
+    Parameters
+    ----------
+    ellipses
+        The bodies (any number, circles allowed), positions in a common frame.
+    rho
+        Fluid density.
+    terms
+        Laurent terms per body (an int for all, or one per body).  Default: chosen per body by
+        :func:`auto_terms` for the relative error ``tol``.
+    tol
+        Target relative error when ``terms`` is None.
+    symmetrize
+        Return ``(M + M.T) / 2`` (the raw matrix is symmetric to discretisation accuracy).
+    motions
+        Optional list of configuration velocities, each a list with one ``(dc, dphi)`` per body
+        (centroid velocity as a complex number in the common frame, angular velocity).  For
+        each, the exact derivative of the discrete added-mass matrix along that motion is
+        returned too (differentiating the collocation system: one extra back-substitution).
+
+    Returns
+    -------
+    ndarray, shape (3N, 3N), or (M, [dM, ...]) when ``motions`` is given
+        Blocks in each ellipse's own frame, order (u, v, omega) per body, rotation about the
+        centroid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M = added_mass([Ellipse(2.0, 1.0)])
+    >>> np.allclose(np.diag(M), np.pi * np.array([1.0, 4.0, 9.0 / 8.0]))
+    True
+    """
+    ellipses = list(ellipses)
+    if not ellipses:
+        raise ValueError("added_mass needs at least one ellipse")
+    bodies = [_Body.from_ellipse(e) for e in ellipses]
+    if terms is None:
+        nk = _auto_terms(bodies, tol)
+    elif np.isscalar(terms):
+        nk = [int(terms)] * len(ellipses)
+    else:
+        nk = [int(n) for n in terms]
+    if len(nk) != len(ellipses) or min(nk) < 2:
+        raise ValueError(f"terms must give at least 2 terms per body, got {nk}")
+    sys = _System(bodies, nk, rho)
+    M = sys.added_mass()
+    dMs = [sys.derivative(m) for m in motions] if motions is not None else []
+    T = sys.frame_fix()
+    if T is not None:
+        M = T.T @ M @ T
+        dMs = [T.T @ d @ T for d in dMs]
+    if symmetrize:
+        M = 0.5 * (M + M.T)
+        dMs = [0.5 * (d + d.T) for d in dMs]
+    return (M, dMs) if motions is not None else M
+
+
+class _System:
+    """The collocation system of one configuration: assembly, solve, shape derivatives."""
+
+    def __init__(self, bodies: list[_Body], nk: list[int], rho: float) -> None:
+        self.bodies, self.nk, self.rho = bodies, nk, rho
+        K = len(bodies)
+        sizes = [2 * n + 1 for n in nk]
+        off = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        ntot = int(off[-1])
+        self.off = off
+        S = np.zeros((ntot, ntot))
+        P = np.zeros((ntot, ntot))
+        R = np.zeros((ntot, 3 * K))
+        G = np.zeros((3 * K, ntot))
+        self.nodes = []
+        for l, bl in enumerate(bodies):
+            Sl, Pl, t = _self_block(nk[l])
+            self.nodes.append(bl.boundary(t))
+            rl = slice(off[l], off[l + 1])
+            S[rl, rl] = Sl
+            P[rl, rl] = Pl
+            a, b = bl.a, bl.b
+            c, s = np.cos(t), np.sin(t)
+            # stream function of each unit rigid mode of body l on its own boundary (own frame)
+            R[rl, 3 * l + 0] = b * s
+            R[rl, 3 * l + 1] = -a * c
+            R[rl, 3 * l + 2] = -0.5 * (a * a * c * c + b * b * s * s)
+            # generalised normals n_j ds/dt, weighted for the trapezoidal rule, times -rho
+            w = -rho * 2.0 * np.pi / sizes[l]
+            G[3 * l + 0, rl] = w * b * c
+            G[3 * l + 1, rl] = w * a * s
+            G[3 * l + 2, rl] = w * 0.5 * (a * a - b * b) * np.sin(2.0 * t)
+        # cross blocks: body k's basis at the nodes of all other bodies, one map per body
+        self.cross = {}
+        for k, bk in enumerate(bodies):
+            others = [l for l in range(K) if l != k]
+            if not others:
+                continue
+            z = np.concatenate([self.nodes[l] for l in others])
+            zl = (z - bk.zc) / bk.rot
+            c = bk.c
+            root = np.sqrt(zl - c) * np.sqrt(zl + c)
+            zeta = (zl + root) / (bk.a + bk.b)
+            if np.min(np.abs(zeta)) <= 1.0:
+                ends = np.cumsum([off[l + 1] - off[l] for l in others])
+                j = others[int(np.searchsorted(ends, int(np.argmin(np.abs(zeta))), side="right"))]
+                raise OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
+            n = nk[k]
+            pw = np.cumprod(np.broadcast_to((1.0 / zeta)[:, None], (zeta.size, n)), axis=1)
+            c0 = off[k]
+            start = 0
+            for l in others:
+                m = off[l + 1] - off[l]
+                rows = slice(off[l], off[l + 1])
+                blk = pw[start : start + m]
+                S[rows, c0 : c0 + n] = blk.imag
+                S[rows, c0 + n : c0 + 2 * n] = blk.real
+                P[rows, c0 : c0 + n] = blk.real
+                P[rows, c0 + n : c0 + 2 * n] = -blk.imag
+                self.cross[(l, k)] = (blk, zl[start : start + m], root[start : start + m])
+                start += m
+        self.P, self.G = P, G
+        # LAPACK directly: the scipy wrappers' overhead is comparable to the solve at this size
+        lu, piv, info = _getrf(S, overwrite_a=True)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"singular collocation matrix (getrf info {info})")
+        self.lu = (lu, piv)
+        self.X = _getrs(lu, piv, R)[0]
+
+    def added_mass(self) -> NDArray:
+        return self.G @ (self.P @ self.X)
+
+    def derivative(self, motion: Sequence[Motion]) -> NDArray:
+        """Derivative of the (unsymmetrised) added mass along a rigid motion of each body."""
+        off, nk = self.off, self.nk
+        dS = np.zeros_like(self.P)
+        dP = np.zeros_like(self.P)
+        for (l, k), (blk, zl, root) in self.cross.items():
+            dcl, wl = motion[l]
+            dck, wk = motion[k]
+            if dcl == 0 and wl == 0 and dck == 0 and wk == 0:
+                continue
+            bk = self.bodies[k]
+            z = self.nodes[l]
+            dz = dcl + 1j * wl * (z - self.bodies[l].zc)
+            dzl = (dz - dck) / bk.rot - 1j * wk * zl
+            n = nk[k]
+            # d zeta^-n = -n zeta^-n dzeta/zeta, and dzeta/dz' = zeta / root
+            d = -(np.arange(1, n + 1)[None, :]) * blk * (dzl / root)[:, None]
+            rows = slice(off[l], off[l + 1])
+            c0 = off[k]
+            dS[rows, c0 : c0 + n] = d.imag
+            dS[rows, c0 + n : c0 + 2 * n] = d.real
+            dP[rows, c0 : c0 + n] = d.real
+            dP[rows, c0 + n : c0 + 2 * n] = -d.imag
+        dX = -_getrs(*self.lu, dS @ self.X)[0]
+        return self.G @ (dP @ self.X + self.P @ dX)
+
+    def frame_fix(self) -> NDArray | None:
+        """Map from input frames to the internal (a >= b) frames, or None if all agree."""
+        K = len(self.bodies)
+        if not any(b.turned for b in self.bodies):
+            return None
+        T = np.eye(3 * K)
+        for l, bl in enumerate(self.bodies):
+            if bl.turned:  # internal frame turned by +90 degrees: u_int = v, v_int = -u
+                T[3 * l : 3 * l + 3, 3 * l : 3 * l + 3] = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+        return T

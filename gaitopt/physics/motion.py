@@ -1,0 +1,142 @@
+"""Forward simulation of the reconstruction equation ``s' = -s A(theta) theta'`` on SE(2) (eq. 2.11)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
+
+from gaitopt.physics import se2
+
+
+@dataclass
+class ShapePath:
+    """A prescribed shape path ``theta(t)`` with its rate ``theta'(t)``.
+
+    Build one from samples with :meth:`from_samples` (cubic spline, periodic when the first
+    and last shapes coincide) or from two callables.
+    """
+
+    theta: Callable[[float], NDArray]
+    dtheta: Callable[[float], NDArray]
+
+    @classmethod
+    def from_samples(cls, t: ArrayLike, theta: ArrayLike, periodic: bool | None = None) -> ShapePath:
+        t = np.asarray(t, dtype=float)
+        th = np.asarray(theta, dtype=float)
+        if th.ndim != 2 or th.shape[1] != 2 or th.shape[0] != t.size:
+            raise ValueError(f"theta samples must have shape ({t.size}, 2), got {th.shape}")
+        if t.size < 4:
+            raise ValueError(f"need at least 4 samples of the shape path, got {t.size}")
+        if not np.all(np.diff(t) > 0):
+            raise ValueError("sample times t must be strictly increasing")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(th))):
+            raise ValueError("shape path samples must be finite")
+        if periodic is None:
+            periodic = bool(np.allclose(th[0], th[-1], rtol=0.0, atol=1e-9))
+        if periodic:
+            th = th.copy()
+            th[-1] = th[0]
+        sp = CubicSpline(t, th, axis=0, bc_type="periodic" if periodic else "not-a-knot")
+        dsp = sp.derivative()
+        return cls(sp, dsp)
+
+    @classmethod
+    def from_spline(cls, spline) -> ShapePath:
+        """From any scipy spline-like object with a ``derivative()`` method."""
+        return cls(spline, spline.derivative())
+
+
+def _as_path(theta) -> ShapePath:
+    if isinstance(theta, ShapePath):
+        return theta
+    if isinstance(theta, tuple) and len(theta) == 2 and all(callable(f) for f in theta):
+        return ShapePath(*theta)
+    if callable(theta) and hasattr(theta, "derivative"):
+        return ShapePath.from_spline(theta)
+    raise TypeError("theta must be an array of samples, a ShapePath, a (theta, dtheta) pair or a spline")
+
+
+def simulate(
+    model,
+    t: ArrayLike,
+    theta,
+    s0: ArrayLike = (0.0, 0.0, 0.0),
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    method: str = "DOP853",
+) -> NDArray:
+    """Integrate the middle link's pose for a prescribed shape path.
+
+    Parameters
+    ----------
+    model
+        Anything with ``.connection(theta) -> (3, 2)``: a :class:`~gaitopt.Swimmer` (direct BEM)
+        or a surrogate.
+    t
+        Output times (increasing); integration runs from ``t[0]`` to ``t[-1]``.
+    theta
+        The shape path: samples of shape (len(t), 2) (cubic spline through them, periodic when
+        the first and last coincide), a :class:`ShapePath`, a ``(theta, dtheta)`` pair of
+        callables, or a scipy spline.
+    s0
+        Initial pose (x, y, beta).
+
+    Returns
+    -------
+    ndarray, shape (len(t), 3)
+        Poses (x, y, beta) of the middle link at the times ``t``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gaitopt import Swimmer
+    >>> sw = Swimmer(hydrodynamics="decoupled")
+    >>> t = np.linspace(0, 2 * np.pi, 65)
+    >>> th = np.c_[-1.5 + 0.46 * np.cos(t), 1.5 - 0.46 * np.sin(t)]
+    >>> simulate(sw, t, th).shape
+    (65, 3)
+    """
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 2 or not np.all(np.diff(t) > 0):
+        raise ValueError("t must be a strictly increasing 1-D array with at least 2 times")
+    if isinstance(theta, np.ndarray) or isinstance(theta, list):
+        path = ShapePath.from_samples(t, theta)
+    else:
+        path = _as_path(theta)
+
+    def rhs(tt, s):
+        th = np.asarray(path.theta(tt), dtype=float)
+        xi = -model.connection(th) @ np.asarray(path.dtheta(tt), dtype=float)
+        return se2.pose_rate(s, xi)
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.asarray(s0, dtype=float), method=method, t_eval=t, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(f"integration failed: {sol.message}")
+    return sol.y.T
+
+
+def loop46(delta: float = 0.0, center: ArrayLike = (-1.5, 1.5), radius: float = 0.46) -> ShapePath:
+    """The paper's loop (4.6): ``theta1 = -1.5 + .46 cos(t + delta)``, ``theta2 = 1.5 - .46 sin(t + delta)``,
+    ``t in [0, 2 pi]`` (clockwise in the shape plane), with its exact rate.
+
+    Examples
+    --------
+    >>> loop46().theta(0.0).tolist()
+    [-1.04, 1.5]
+    """
+    c1, c2 = (float(c) for c in center)
+
+    def th(t):
+        a = np.asarray(t, dtype=float) + delta
+        return np.stack([c1 + radius * np.cos(a), c2 - radius * np.sin(a)], axis=-1)
+
+    def dth(t):
+        a = np.asarray(t, dtype=float) + delta
+        return np.stack([-radius * np.sin(a), -radius * np.cos(a)], axis=-1)
+
+    return ShapePath(th, dth)

@@ -1,0 +1,378 @@
+"""The swimmer: total inertia, local mechanical connection A(theta), curvature and reduced metric.
+
+Paper section 2.  With ``g_j = g_3 x_j`` the pose of link j, the body velocity of link j is
+``xi_j = Ad_{x_j^-1} xi_3 + zeta_j`` (eq. 2.6), ``zeta = Z theta'``.  Stacking all links,
+``Xi = B xi_3 + Z theta'`` with ``B = [Ad_{x_1^-1}; Ad_{x_2^-1}; I]``.  The kinetic energy of
+body plus fluid is ``T = 1/2 Xi^T I Xi`` (eq. 2.5) and the impulse in the middle link's frame is
+``h = B^T I Xi`` (eq. 2.4).  Starting from rest ``h = 0`` for all time (eq. 2.7), so
+
+    xi_3 = -A(theta) theta',   A = I_loc^-1 B^T I Z,   I_loc = B^T I B     (eqs. 2.8, 2.9)
+
+and the motion is ``s' = s xi_3`` (eq. 2.10/2.11).  The curvature is (eq. 4.2, 4.3)
+
+    gamma = dA_2/dth1 - dA_1/dth2 - [A_1, A_2],
+
+and the reduced (locked, zero-impulse) shape metric is
+``M_r = Z^T I Z - Z^T I B I_loc^-1 B^T I Z``, so ``T = 1/2 theta'^T M_r theta'``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from gaitopt.physics import se2
+from gaitopt.physics.bem import DEFAULT_TOL, OverlapError, added_mass, auto_terms, isolated_added_mass
+from gaitopt.physics.geometry import (
+    Ellipse,
+    distance_lower_bound,
+    ellipse_distance,
+    link_poses,
+    link_velocity_jacobian,
+    rigid_inertia,
+)
+
+HYDRODYNAMICS = ("coupled", "decoupled")
+#: default minimum allowed gap between any two links, in units of the semi-minor axis b
+DEFAULT_CLEARANCE_FACTOR = 0.5
+
+
+class InvalidShapeError(ValueError):
+    """A shape at which two links overlap or come closer than the clearance."""
+
+
+@dataclass(frozen=True)
+class Swimmer:
+    """An articulated chain of elliptical links in an ideal fluid.
+
+    Parameters
+    ----------
+    links
+        3 (the paper's body) or 2 (middle link removed, paper sec. 4.4; the hinges stay at
+        ``(+-l, 0)`` on a massless, fluid-free virtual middle link carrying the body frame).
+    semi_major
+        Semi-major axis ``a`` of every link.
+    aspect_ratio
+        ``a / b``.
+    hinge_gap
+        Distance from an ellipse tip to its hinge along the major axis; ``l = a + hinge_gap``.
+    hydrodynamics
+        ``"coupled"`` (all links in one BEM solve) or ``"decoupled"`` (isolated-ellipse
+        added masses, no cross terms; paper sec. 4.3).
+    clearance
+        Smallest allowed gap between two links; default ``0.5 b``.
+    rho
+        Fluid density; the links are neutrally buoyant (same density).
+    tol
+        Tolerance passed to the BEM's choice of terms.
+
+    Examples
+    --------
+    >>> sw = Swimmer(hydrodynamics="decoupled")
+    >>> sw.connection([0.0, 0.0]).shape
+    (3, 2)
+    """
+
+    links: int = 3
+    semi_major: float = 20.0
+    aspect_ratio: float = 10.0
+    hinge_gap: float = 2.0
+    hydrodynamics: str = "coupled"
+    clearance: float | None = None
+    rho: float = 1.0
+    tol: float = DEFAULT_TOL
+
+    def __post_init__(self) -> None:
+        if self.links not in (2, 3):
+            raise ValueError(f"links must be 2 or 3, got {self.links!r}")
+        if self.hydrodynamics not in HYDRODYNAMICS:
+            raise ValueError(f"hydrodynamics must be one of {HYDRODYNAMICS}, got {self.hydrodynamics!r}")
+        for name in ("semi_major", "aspect_ratio", "rho"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be positive and finite, got {v!r}")
+        if self.aspect_ratio < 1:
+            raise ValueError(f"aspect_ratio must be >= 1, got {self.aspect_ratio!r}")
+        if not (np.isfinite(self.hinge_gap) and self.hinge_gap >= 0):
+            raise ValueError(f"hinge_gap must be >= 0, got {self.hinge_gap!r}")
+        if self.clearance is None:
+            object.__setattr__(self, "clearance", DEFAULT_CLEARANCE_FACTOR * self.b)
+        if not (np.isfinite(self.clearance) and self.clearance >= 0):
+            raise ValueError(f"clearance must be >= 0, got {self.clearance!r}")
+
+    # -- geometry ---------------------------------------------------------------------------
+    @property
+    def a(self) -> float:
+        return float(self.semi_major)
+
+    @property
+    def b(self) -> float:
+        return float(self.semi_major / self.aspect_ratio)
+
+    @property
+    def l(self) -> float:  # noqa: E743 - the paper's symbol
+        """Centroid-to-hinge distance ``a + hinge_gap``."""
+        return float(self.semi_major + self.hinge_gap)
+
+    @property
+    def n_bodies(self) -> int:
+        """Number of physical links carrying mass and fluid (3, or 2 without the middle link)."""
+        return self.links
+
+    def with_(self, **changes) -> Swimmer:
+        """A copy with some parameters changed."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        """The parameters as a JSON-able dict; ``Swimmer(**sw.as_dict())`` rebuilds it.
+
+        Examples
+        --------
+        >>> Swimmer(links=2).as_dict()["links"]
+        2
+        """
+        return {k: (float(v) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+
+    def centroid(self, theta: ArrayLike, poses: ArrayLike | None = None) -> NDArray:
+        """Centroid of the physical links (equal masses) in the body frame or, with ``poses``
+        (body-frame poses ``(x, y, beta)``), in the plane.  Shapes (..., 2) -> (..., 2).
+
+        Examples
+        --------
+        >>> Swimmer(hydrodynamics="decoupled").centroid([0.0, 0.0]).round(12).tolist()
+        [0.0, 0.0]
+        """
+        th = np.asarray(theta, dtype=float)
+        l = self.l
+        t1, t2 = th[..., 0], th[..., 1]
+        # link centroids (geometry.link_poses): l (1 + cos t1, -sin t1), -l (1 + cos t2, -sin t2), (0, 0)
+        sx = l * (np.cos(t1) - np.cos(t2))
+        sy = l * (np.sin(t2) - np.sin(t1))
+        cb = np.stack([sx, sy], axis=-1) / self.links
+        if poses is None:
+            return cb
+        p = np.asarray(poses, dtype=float)
+        c, s = np.cos(p[..., 2]), np.sin(p[..., 2])
+        return p[..., :2] + np.stack([c * cb[..., 0] - s * cb[..., 1], s * cb[..., 0] + c * cb[..., 1]], axis=-1)
+
+    def ellipses(self, theta: ArrayLike, frame: ArrayLike = (0.0, 0.0, 0.0)) -> list[Ellipse]:
+        """The links as ellipses (order link 1, link 2[, link 3]) in the frame ``frame``.
+
+        ``frame`` is the pose of the middle link in the frame wanted (default: body frame).
+        """
+        poses = link_poses(theta, self.l, self.links)
+        out = []
+        for p in poses:
+            g = se2.compose(frame, p)
+            out.append(Ellipse(self.a, self.b, (g[0], g[1]), g[2]))
+        return out
+
+    def link_pairs(self) -> list[tuple[int, int]]:
+        """Pairs of physical links (1-based link numbers) whose distance is constrained."""
+        return [(1, 2), (1, 3), (2, 3)] if self.links == 3 else [(1, 2)]
+
+    def distances(self, theta: ArrayLike) -> dict[tuple[int, int], float]:
+        """Exact signed distance between each pair of links at shape ``theta``."""
+        el = self.ellipses(theta)
+        return {(i, j): ellipse_distance(el[i - 1], el[j - 1]) for i, j in self.link_pairs()}
+
+    def _close_pairs(self, theta: ArrayLike, margin: float) -> dict[tuple[int, int], float]:
+        """Exact distances of the pairs not certified farther than ``margin`` by a cheap bound."""
+        el = self.ellipses(theta)
+        out = {}
+        for i, j in self.link_pairs():
+            if distance_lower_bound(el[i - 1], el[j - 1]) < margin:
+                out[(i, j)] = ellipse_distance(el[i - 1], el[j - 1])
+        return out
+
+    def min_distance(self, theta: ArrayLike) -> float:
+        """Smallest gap between any two links (negative when they overlap) at one shape."""
+        return min(self.distances(theta).values())
+
+    def min_gap(self, theta: ArrayLike) -> tuple[float, NDArray]:
+        """Closest approach of any two links (exact ellipse distances) over shapes ``(n, 2)``,
+        and the shape where it occurs.
+
+        Examples
+        --------
+        >>> sw = Swimmer(hydrodynamics="decoupled")
+        >>> d, where = sw.min_gap([[0.0, 0.0], [1.0, -1.0]])
+        >>> where.tolist(), d < sw.min_distance([0.0, 0.0])
+        ([1.0, -1.0], True)
+        """
+        th = np.asarray(theta, dtype=float).reshape(-1, 2)
+        d = np.array([self.min_distance(x) for x in th])
+        k = int(np.argmin(d))
+        return float(d[k]), th[k].copy()
+
+    def is_valid(self, theta: ArrayLike) -> bool:
+        """True if every pair of links is at least ``clearance`` apart."""
+        return self.min_distance(theta) >= self.clearance
+
+    def check_shape(self, theta: ArrayLike) -> None:
+        """Raise :class:`InvalidShapeError` naming the shape and links if it is invalid."""
+        th = np.asarray(theta, dtype=float)
+        if th.shape != (2,) or not np.all(np.isfinite(th)):
+            raise InvalidShapeError(f"shape must be two finite angles (theta1, theta2), got {theta!r}")
+        for (i, j), d in self._close_pairs(th, self.clearance).items():
+            if d < self.clearance:
+                what = "overlap" if d < 0 else f"are {d:.4g} apart, closer than the clearance {self.clearance:.4g}"
+                raise InvalidShapeError(
+                    f"invalid shape theta=({th[0]:.6g}, {th[1]:.6g}): links {i} and {j} {what}"
+                )
+
+    # -- inertia ----------------------------------------------------------------------------
+    def body_inertia(self) -> NDArray:
+        """Block-diagonal rigid-body inertia of the links (neutrally buoyant)."""
+        return self._body_inertia.copy()
+
+    @cached_property
+    def _body_inertia(self) -> NDArray:
+        el = self.ellipses((0.0, 0.0))
+        n = len(el)
+        out = np.zeros((3 * n, 3 * n))
+        for k, e in enumerate(el):
+            out[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = rigid_inertia(e, self.rho)
+        return out
+
+    def fluid_added_mass(self, theta: ArrayLike, terms=None) -> NDArray:
+        """Fluid added-mass matrix of the links (blocks in each link's frame)."""
+        el = self.ellipses(theta)
+        if self.hydrodynamics == "decoupled":
+            out = np.zeros((3 * len(el), 3 * len(el)))
+            for k, e in enumerate(el):
+                out[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = isolated_added_mass(e, self.rho)
+            return out
+        return added_mass(el, self.rho, terms=terms, tol=self.tol)
+
+    def bem_terms(self, theta: ArrayLike) -> list[int] | None:
+        """Laurent terms per link the BEM would use at ``theta`` (None when decoupled)."""
+        if self.hydrodynamics == "decoupled":
+            return None
+        return auto_terms(self.ellipses(theta), self.tol)
+
+    def total_inertia(self, theta: ArrayLike, check: bool = True, terms=None) -> NDArray:
+        """Total (body + fluid) inertia ``I`` of eq. (2.5), shape (3 n, 3 n)."""
+        th = np.asarray(theta, dtype=float)
+        if th.ndim > 1:
+            return np.stack([self.total_inertia(t, check, terms) for t in th.reshape(-1, 2)]).reshape(
+                th.shape[:-1] + (3 * self.links, 3 * self.links)
+            )
+        if check:
+            self.check_shape(th)
+        try:
+            return self.body_inertia() + self.fluid_added_mass(th, terms)
+        except OverlapError as err:
+            raise InvalidShapeError(f"invalid shape theta=({th[0]:.6g}, {th[1]:.6g}): {err}") from None
+
+    def _B_Z(self, theta: NDArray) -> tuple[NDArray, NDArray]:
+        poses = link_poses(theta, self.l, self.links)
+        B = np.vstack([se2.adjoint(se2.inverse(p)) for p in poses])
+        return B, link_velocity_jacobian(self.l, self.links)
+
+    def _connection_from_inertia(self, theta: NDArray, I: NDArray) -> NDArray:
+        B, Z = self._B_Z(theta)
+        Iloc = B.T @ I @ B
+        return np.linalg.solve(Iloc, B.T @ I @ Z)
+
+    def connection(self, theta: ArrayLike, check: bool = True) -> NDArray:
+        """Local connection ``A(theta)``, shape (..., 3, 2); rows (u, v, omega), columns th1, th2.
+
+        The middle link's body velocity is ``xi = -A(theta) theta'`` (eq. 2.9).
+        """
+        th = np.asarray(theta, dtype=float)
+        if th.ndim > 1:
+            return np.stack([self.connection(t, check) for t in th.reshape(-1, 2)]).reshape(th.shape[:-1] + (3, 2))
+        return self._connection_from_inertia(th, self.total_inertia(th, check))
+
+    def locked_inertia(self, theta: ArrayLike, check: bool = True) -> NDArray:
+        """Locked inertia ``I_loc = B^T I B`` (eq. 2.8)."""
+        th = np.asarray(theta, dtype=float)
+        B, _ = self._B_Z(th)
+        return B.T @ self.total_inertia(th, check) @ B
+
+    def metric(self, theta: ArrayLike, check: bool = True) -> NDArray:
+        """Reduced shape-space kinetic-energy metric ``M_r(theta)``, shape (..., 2, 2)."""
+        th = np.asarray(theta, dtype=float)
+        if th.ndim > 1:
+            return np.stack([self.metric(t, check) for t in th.reshape(-1, 2)]).reshape(th.shape[:-1] + (2, 2))
+        I = self.total_inertia(th, check)
+        B, Z = self._B_Z(th)
+        IZ = I @ Z
+        Mr = Z.T @ IZ - (B.T @ IZ).T @ np.linalg.solve(B.T @ I @ B, B.T @ IZ)
+        return 0.5 * (Mr + Mr.T)
+
+    def _link_motions(self, theta: NDArray) -> list[list[tuple[complex, float]]]:
+        """d(pose)/d(theta_i) of every physical link (centroid velocity, angular velocity)."""
+        t1, t2 = theta
+        l = self.l
+        zero = (0j, 0.0)
+        m1 = [(complex(-l * np.sin(t1), -l * np.cos(t1)), -1.0), zero] + [zero] * (self.links - 2)
+        m2 = [zero, (complex(l * np.sin(t2), l * np.cos(t2)), -1.0)] + [zero] * (self.links - 2)
+        return [m1, m2]
+
+    def _dB(self, theta: NDArray) -> list[NDArray]:
+        """Derivatives of ``B = [Ad_{x_j^-1}]`` with respect to theta1 and theta2 (analytic)."""
+        poses = link_poses(theta, self.l, self.links)
+        out = []
+        for _i, motion in enumerate(self._link_motions(theta)):
+            dB = np.zeros((3 * self.links, 3))
+            for j, (dc, dphi) in enumerate(motion):
+                if dc == 0 and dphi == 0:
+                    continue
+                px, py, phi = poses[j]
+                c, s = np.cos(phi), np.sin(phi)
+                # Ad_{x^-1} = [[c, s, s px - c py], [-s, c, c px + s py], [0, 0, 1]]
+                dB[3 * j : 3 * j + 3] = [
+                    [-s * dphi, c * dphi, dphi * (c * px + s * py) + s * dc.real - c * dc.imag],
+                    [-c * dphi, -s * dphi, dphi * (-s * px + c * py) + c * dc.real + s * dc.imag],
+                    [0.0, 0.0, 0.0],
+                ]
+            out.append(dB)
+        return out
+
+    def connection_and_derivatives(self, theta: ArrayLike, check: bool = True):
+        """``A``, ``dA/dth1``, ``dA/dth2`` at one shape.
+
+        The derivatives are exact derivatives of the discrete connection: the BEM system is
+        differentiated along the links' motions (:func:`gaitopt.physics.bem.added_mass` with
+        ``motions``), and ``B`` analytically; then
+        ``dA = I_loc^-1 (dB^T I Z + B^T dI Z - dI_loc A)``.
+        """
+        th = np.asarray(theta, dtype=float)
+        if check:
+            self.check_shape(th)
+        el = self.ellipses(th)
+        if self.hydrodynamics == "coupled":
+            try:
+                Mf, dMf = added_mass(el, self.rho, tol=self.tol, motions=self._link_motions(th))
+            except OverlapError as err:
+                raise InvalidShapeError(f"invalid shape theta=({th[0]:.6g}, {th[1]:.6g}): {err}") from None
+        else:
+            Mf = self.fluid_added_mass(th)
+            dMf = [np.zeros_like(Mf), np.zeros_like(Mf)]
+        I = self.body_inertia() + Mf
+        B, Z = self._B_Z(th)
+        Iloc = B.T @ I @ B
+        A = np.linalg.solve(Iloc, B.T @ I @ Z)
+        out = [A]
+        for dB, dI in zip(self._dB(th), dMf):
+            dIloc = dB.T @ I @ B + B.T @ dI @ B + B.T @ I @ dB
+            out.append(np.linalg.solve(Iloc, dB.T @ I @ Z + B.T @ dI @ Z - dIloc @ A))
+        return out[0], out[1], out[2]
+
+    def curvature(self, theta: ArrayLike, check: bool = True) -> NDArray:
+        """Curvature ``gamma(theta)`` of eq. (4.2)-(4.3), shape (..., 3), order (u, v, omega)."""
+        th = np.asarray(theta, dtype=float)
+        if th.ndim > 1:
+            return np.stack([self.curvature(t, check) for t in th.reshape(-1, 2)]).reshape(th.shape[:-1] + (3,))
+        return se2.curvature(*self.connection_and_derivatives(th, check))
+
+    # -- impulse ----------------------------------------------------------------------------
+    def link_velocities(self, theta: ArrayLike, dtheta: ArrayLike, xi3: ArrayLike) -> NDArray:
+        """Body velocities of all links ``Xi = B xi_3 + Z theta'`` (eq. 2.6)."""
+        B, Z = self._B_Z(np.asarray(theta, dtype=float))
+        return B @ np.asarray(xi3, dtype=float) + Z @ np.asarray(dtheta, dtype=float)

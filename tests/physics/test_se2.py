@@ -1,0 +1,112 @@
+"""SE(2) machinery against the matrix Lie group it represents (3x3 homogeneous matrices)."""
+
+import numpy as np
+import pytest
+from scipy.linalg import expm, logm
+
+from gaitopt.physics import se2
+
+RNG = np.random.default_rng(12345)
+
+
+def hat(xi):
+    """Twist (u, v, omega) -> se(2) matrix [[omega J, v], [0, 0]]."""
+    u, v, w = xi
+    return np.array([[0.0, -w, u], [w, 0.0, v], [0.0, 0.0, 0.0]])
+
+
+def vee(X):
+    return np.array([X[0, 2], X[1, 2], X[1, 0]])
+
+
+def mat(g):
+    """Pose (x, y, beta) -> homogeneous matrix."""
+    x, y, b = g
+    c, s = np.cos(b), np.sin(b)
+    return np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
+
+
+def unmat(G):
+    return np.array([G[0, 2], G[1, 2], np.arctan2(G[1, 0], G[0, 0])])
+
+
+def random_pose():
+    return np.array([*RNG.normal(size=2) * 3.0, RNG.uniform(-np.pi, np.pi)])
+
+
+def random_twist(scale=1.0):
+    return RNG.normal(size=3) * scale
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_bracket_is_matrix_commutator(k):
+    a, b = random_twist(), random_twist()
+    ref = vee(hat(a) @ hat(b) - hat(b) @ hat(a))
+    np.testing.assert_allclose(se2.bracket(a, b), ref, atol=1e-14)
+
+
+def test_bracket_vectorised_and_antisymmetric():
+    a, b = RNG.normal(size=(4, 3)), RNG.normal(size=(4, 3))
+    out = se2.bracket(a, b)
+    assert out.shape == (4, 3)
+    np.testing.assert_allclose(out, -se2.bracket(b, a), atol=1e-14)
+    for i in range(4):
+        np.testing.assert_allclose(out[i], se2.bracket(a[i], b[i]), atol=1e-14)
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_adjoint_is_conjugation(k):
+    g, xi = random_pose(), random_twist()
+    G = mat(g)
+    ref = vee(G @ hat(xi) @ np.linalg.inv(G))
+    np.testing.assert_allclose(se2.adjoint(g) @ xi, ref, atol=1e-12)
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_compose_inverse_are_group_operations(k):
+    g1, g2 = random_pose(), random_pose()
+    np.testing.assert_allclose(mat(se2.compose(g1, g2)), mat(g1) @ mat(g2), atol=1e-12)
+    np.testing.assert_allclose(mat(se2.inverse(g1)), np.linalg.inv(mat(g1)), atol=1e-12)
+    np.testing.assert_allclose(se2.compose(g1, se2.inverse(g1)), np.zeros(3), atol=1e-12)
+
+
+@pytest.mark.parametrize("scale", [1e-14, 1e-3, 0.7, 2.5])
+def test_exp_is_matrix_exponential(scale):
+    for _ in range(3):
+        xi = random_twist(scale)
+        G = expm(hat(xi))
+        got = se2.exp(xi)
+        np.testing.assert_allclose(mat(got), G, atol=1e-13)
+        assert got[2] == pytest.approx(xi[2], abs=1e-15)  # beta = omega (paper eq. 4.4)
+
+
+@pytest.mark.parametrize("scale", [1e-13, 1e-3, 0.5, 2.0])
+def test_log_inverts_exp(scale):
+    for _ in range(3):
+        xi = random_twist(scale)
+        xi[2] = np.clip(xi[2], -3.0, 3.0)
+        np.testing.assert_allclose(se2.log(se2.exp(xi)), xi, atol=1e-12 * max(1.0, scale))
+        g = unmat(expm(hat(xi)))
+        np.testing.assert_allclose(hat(se2.log(g)), np.real(logm(mat(g))), atol=1e-9)
+
+
+def test_pose_rate_is_left_translation():
+    # s' = s xi  <=>  d/dt mat(s) = mat(s) hat(xi)
+    g, xi = random_pose(), random_twist()
+    G = mat(g)
+    dG = G @ hat(xi)
+    rate = se2.pose_rate(g, xi)
+    np.testing.assert_allclose(rate[:2], dG[:2, 2], atol=1e-13)
+    assert rate[2] == pytest.approx(xi[2])
+    # vectorised over leading axes
+    gs, xis = np.stack([g, g]), np.stack([xi, 2 * xi])
+    np.testing.assert_allclose(se2.pose_rate(gs, xis)[1], se2.pose_rate(g, 2 * xi), atol=1e-14)
+
+
+def test_constant_twist_flow_is_exp():
+    # integrating s' = s xi with constant xi from the identity for unit time gives exp(xi)
+    from scipy.integrate import solve_ivp
+
+    xi = np.array([1.3, -0.4, 0.9])
+    sol = solve_ivp(lambda t, s: se2.pose_rate(s, xi), (0.0, 1.0), np.zeros(3), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(sol.y[:, -1], se2.exp(xi), atol=1e-10)
