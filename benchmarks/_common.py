@@ -11,14 +11,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script from anywhere: use this checkout's gaitopt
     sys.path.insert(0, str(ROOT))
 
-from gaitopt.physics import se2  # noqa: E402
-from gaitopt.physics.geometry import link_poses, link_velocity_jacobian  # noqa: E402
 from gaitopt.physics.swimmer import Swimmer  # noqa: E402
 
 
@@ -63,25 +61,16 @@ def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int = 1, min
     }
 
 
-def connection_from_inertia(swimmer: Swimmer, theta: ArrayLike, I: NDArray) -> NDArray:
-    """``A = I_loc^-1 B^T I Z`` (eqs. 2.8-2.9) from a total inertia ``I`` of eq. (2.5)."""
-    th = np.asarray(theta, dtype=float)
-    B = np.vstack([se2.adjoint(se2.inverse(p)) for p in link_poses(th, swimmer.l, swimmer.links)])
-    Z = link_velocity_jacobian(swimmer.l, swimmer.links)
-    BtI = B.T @ I
-    return np.linalg.solve(BtI @ B, BtI @ Z)
-
-
 def shipped_table(swimmer: Swimmer):
     """The shipped table of ``swimmer``; raises instead of building one (a build takes many minutes)."""
-    from gaitopt.surrogate import tables
+    from gaitopt.surrogate import store
 
-    if tables.shipped_table_path(swimmer) is None:
+    if store.shipped_table_path(swimmer) is None:
         raise RuntimeError(
             "no shipped table in gaitopt/data matches this swimmer and the current table/BEM code "
             "(rebuild it: gaitopt table build --links 3 ...); the benchmarks do not build tables"
         )
-    return tables.get_table(swimmer, progress=False)
+    return store.get_table(swimmer, progress=False)
 
 
 def rel_error(A: NDArray, A_ref: NDArray) -> float:

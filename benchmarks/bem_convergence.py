@@ -115,24 +115,19 @@ def tol_table(n_random: int, seed: int = 1):
         for label, ths in (("listed shapes", listed), (f"{n_random} random valid shapes", rand)):
             sets.append((links, label, sw, ths, [added_mass_nystrom(sw.ellipses(th), n=384) for th in ths]))
     rows = []
-    current = bem.RATE
-    try:
-        for rate in (current, FORMER_RATE):
-            bem.RATE = rate
-            for links, label, sw, ths, refs in sets:
-                r = {"links": links, "shapes": label, "RATE": rate, "worst_error_over_tol": {}, "mean_max_terms": {}}
-                for tol in TOLS:
-                    worst, terms = 0.0, []
-                    for th, R in zip(ths, refs):
-                        el = sw.ellipses(th)
-                        nk = bem.auto_terms(el, tol)
-                        terms.append(max(nk))
-                        worst = max(worst, err(added_mass(el, terms=nk, symmetrize=False), R) / tol)
-                    r["worst_error_over_tol"][tol] = worst
-                    r["mean_max_terms"][tol] = float(np.mean(terms))
-                rows.append(r)
-    finally:
-        bem.RATE = current
+    for rate in (bem.RATE, FORMER_RATE):
+        for links, label, sw, ths, refs in sets:
+            r = {"links": links, "shapes": label, "RATE": rate, "worst_error_over_tol": {}, "mean_max_terms": {}}
+            for tol in TOLS:
+                worst, terms = 0.0, []
+                for th, R in zip(ths, refs):
+                    el = sw.ellipses(th)
+                    nk = bem.auto_terms(el, tol, rate=rate)
+                    terms.append(max(nk))
+                    worst = max(worst, err(added_mass(el, terms=nk, symmetrize=False), R) / tol)
+                r["worst_error_over_tol"][tol] = worst
+                r["mean_max_terms"][tol] = float(np.mean(terms))
+            rows.append(r)
     return rows
 
 
@@ -209,7 +204,7 @@ def markdown(single, multi, tols, seconds):
         "",
         "Reference here: Nyström with 384 nodes per body. Values <= 1 mean the requested tolerance is",
         "met. The worst cases of the former RATE are two-link shapes with well-separated links, where",
-        "only 4-8 terms are used and the error's prefactor exceeds 1 (tests/test_bem.py checks the",
+        "only 4-8 terms are used and the error's prefactor exceeds 1 (tests/physics/test_bem.py checks the",
         "current value at 13 shapes, four tolerances).",
         "",
     ]

@@ -22,7 +22,7 @@ worst and the median over the test shapes.
 from __future__ import annotations
 
 import numpy as np
-from _common import connection_from_inertia, median_time, rel_error
+from _common import median_time, rel_error
 from source_panels import PanelSwimmer
 
 from gaitopt.physics.bem import auto_terms
@@ -62,7 +62,7 @@ def reference(swimmer: Swimmer, theta, factor: float = 2.0):
     n = auto_terms(swimmer.ellipses(theta), 1e-15)
     terms = [int(np.ceil(factor * k)) for k in n]
     I = swimmer.total_inertia(theta, check=False, terms=terms)
-    return connection_from_inertia(swimmer, theta, I), terms
+    return swimmer.connection_from_inertia(theta, I), terms
 
 
 def _row(method, resolution, fn, shapes, refs, repeats, min_time, extra=None):
@@ -105,7 +105,7 @@ def run(quick: bool = False, log=print) -> dict:
         log(f"  bem tol={tol:.0e}: {rows[-1]['ms_per_eval']:.3f} ms, error {rows[-1]['rel_error']:.1e}")
     for n in BEM_TERMS_QUICK if quick else BEM_TERMS_FULL:
         def fn(th, n=n):
-            return connection_from_inertia(sw, th, sw.total_inertia(th, check=False, terms=n))
+            return sw.connection_from_inertia(th, sw.total_inertia(th, check=False, terms=n))
 
         rows.append(_row("bem_terms", n, fn, shapes, refs, repeats, min_time, {"unknowns_median": 3 * (2 * n + 1)}))
         log(f"  bem terms={n}: {rows[-1]['ms_per_eval']:.3f} ms, error {rows[-1]['rel_error']:.1e}")
@@ -119,7 +119,7 @@ def run(quick: bool = False, log=print) -> dict:
     for n in NYSTROM_QUICK if quick else NYSTROM_FULL:
         def fn(th, n=n):
             I = sw.body_inertia() + added_mass_nystrom(sw.ellipses(th), sw.rho, n)
-            return connection_from_inertia(sw, th, 0.5 * (I + I.T))
+            return sw.connection_from_inertia(th, 0.5 * (I + I.T))
 
         rows.append(_row("nystrom", n, fn, shapes, refs, 3, 0.0, {"unknowns_median": 3 * n}))
         log(f"  nystrom n={n}: {rows[-1]['ms_per_eval']:.3f} ms, error {rows[-1]['rel_error']:.1e}")

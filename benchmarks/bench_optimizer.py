@@ -2,12 +2,12 @@
 
 Part 3, per problem file (``problems/{rotate_pi4,sideways,segment}.toml``), side by side in one
 process on the same surrogate (the shipped table's) and from the **same start**: the first
-seeded initial loop of :func:`gaitopt.optimal.ocp.initial_loops`, turned into the NLP start vector by
+seeded initial loop of :func:`gaitopt.optimal.guesses.initial_loops`, turned into the NLP start vector by
 :meth:`GaitOCP.guess` (which picks the traversal direction and phase); the baseline starts from
 the 4-harmonic least-squares fit of that same shape path.
 
 * time to solution: ours = building the NLP and the IPOPT solver + one IPOPT solve (a fresh
-  :class:`~gaitopt.optimal.ocp.GaitOCP` per run, so nothing is cached between runs); baseline = one
+  :class:`~gaitopt.optimal.nlp.GaitOCP` per run, so nothing is cached between runs); baseline = one
   SLSQP run (its set-up is negligible).  Median of ``repeats`` runs, alternating the two;
 * cost: each method's objective (both exact for the path effort: Gauss quadrature of the
   piecewise polynomial, resp. the closed form of the Fourier series), and the common fine-grid
@@ -37,7 +37,9 @@ import numpy as np
 from _common import ROOT, shipped_table
 from fourier_sqp import FourierGait, FourierSQP
 
-from gaitopt.optimal.ocp import GaitOCP, initial_loops
+from gaitopt.optimal.guesses import initial_loops
+from gaitopt.optimal.multistart import solution_from_raw
+from gaitopt.optimal.nlp import GaitOCP
 from gaitopt.optimal.problem import load_problem
 from gaitopt.physics.motion import simulate
 from gaitopt.physics.swimmer import InvalidShapeError
@@ -73,10 +75,9 @@ def common_start(problem, surrogate):
 
 
 def _ipopt_counts(ocp: GaitOCP) -> dict:
-    solver = getattr(ocp, "_solver", None)  # the call counts are only in the IPOPT solver's stats
-    if solver is None:
+    if ocp.solver is None:  # the call counts are only in the IPOPT solver's stats
         return {}
-    stats = solver.stats()
+    stats = ocp.solver.stats()
     return {k[len("n_call_"):]: int(v) for k, v in stats.items() if k.startswith("n_call_nlp")}
 
 
@@ -191,7 +192,7 @@ def compare(problem, repeats: int, rtol: float, surrogate=None, log=print) -> di
     ours_s = statistics.median(r["total_s"] for r in ours_runs)
     ours_solve_s = statistics.median(r["solve_s"] for r in ours_runs)
     base_s = statistics.median(r.wall_s for r in base_runs)
-    sol = o["ocp"].solution(o["raw"])
+    sol = solution_from_raw(o["ocp"], o["raw"])
     T = problem.gait.period
     tf = np.linspace(0.0, T, 4001)
     ours_check = gait_costs(tf, sol.trajectory.theta(tf), sol.trajectory.dtheta(tf), sur)[problem.objective]
@@ -301,7 +302,7 @@ def multistart(problem, starts: int, rtol: float | None, surrogate=None, log=pri
     sol_ref = None
     if ok_ours:
         i = min(ok_ours, key=lambda k: ours[k]["objective"])
-        sol_ref = ocp.solution(ours[i])
+        sol_ref = solution_from_raw(ocp, ours[i])
         out["ours_best_cost"] = ours[i]["objective"]
         if rtol is not None:
             out["ours_best_target_error"] = bem_check(problem, sol_ref, sol_ref.trajectory.theta, rtol)["target_error"]
@@ -369,7 +370,7 @@ def scaling(quick: bool, repeats: int, rtol: float | None, log=print) -> dict:
         w0, _ = GaitOCP(problem, s).guess(guess)
         runs = [solve_ours(problem, s, w0) for _ in range(repeats)]
         r = runs[-1]
-        sol = r["ocp"].solution(r["raw"])
+        sol = solution_from_raw(r["ocp"], r["raw"])
         bem = bem_check(problem, sol, sol.trajectory.theta, rtol) if rtol is not None else {"target_error": None}
         rows_t.append({
             "subsample": k,

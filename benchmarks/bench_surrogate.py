@@ -2,7 +2,7 @@
 
 ``python benchmarks/bench_surrogate.py [--links 3] [--shapes 20] [--repeats 7] [--out results]``
 
-For the shipped coupled table of the swimmer (``gaitopt.surrogate.tables.get_table``), at seeded random
+For the shipped coupled table of the swimmer (``gaitopt.surrogate.store.get_table``), at seeded random
 valid shapes: median wall time (of ``--repeats`` runs, each long enough to steady the clock) of
 
 * the direct BEM connection ``Swimmer.connection(theta, check=False)`` and curvature
@@ -34,7 +34,8 @@ from threadpoolctl import threadpool_limits  # noqa: E402
 
 from gaitopt.io.atomic import write_json, write_text  # noqa: E402
 from gaitopt.physics.swimmer import Swimmer  # noqa: E402
-from gaitopt.surrogate.tables import accuracy_shapes, get_table  # noqa: E402
+from gaitopt.surrogate.accuracy import accuracy_shapes  # noqa: E402
+from gaitopt.surrogate.store import get_table  # noqa: E402
 
 
 def run(links: int = 3, n_shapes: int = 20, repeats: int = 7, batch: int = 1000, seed: int = 0) -> dict:

@@ -4,9 +4,10 @@ A full build samples the BEM at tens of thousands of shapes, too long to repeat 
 benchmark run on a shared machine.  So the build is **timed on a representative subset and
 extrapolated**, with everything except the BEM samples measured for real:
 
-1. :meth:`gaitopt.surrogate.tables.Table.build` runs for real on the shipped table's grid (masks, smooth
-   fill, error estimate, refinement patches, pair distances: all of it), except that its calls of
-   :func:`gaitopt.surrogate.tables.sample_physics` are intercepted.  Each intercepted call returns the
+1. :func:`gaitopt.surrogate.build.build_table` runs for real on the shipped table's grid (masks, smooth
+   fill, error estimate, refinement patches, pair distances: all of it), except that its sampler (all
+   of its BEM work, :func:`gaitopt.surrogate.sampling.sample_physics` by default) is replaced through
+   its ``sampler`` argument by an interceptor.  Each intercepted call returns the
    values of the shipped table's base spline at the requested shapes (exact at the base nodes,
    so the build finds the same refinement patches), and times the real BEM sampling, with the
    requested ``workers``, on two random subsets of the requested shapes (``m/2`` and ``m``).
@@ -34,31 +35,19 @@ from _common import median_time, shipped_table
 
 from gaitopt.physics.bem import auto_terms
 from gaitopt.physics.swimmer import Swimmer
-from gaitopt.surrogate import tables as _tables
+from gaitopt.surrogate.build import build_table
+from gaitopt.surrogate.sampling import physics_task, sample_physics
 from gaitopt.surrogate.splines import Surrogate
 
 QUICK_STEP = 0.16
 SUBSET_FULL = 400
-SUBSET_QUICK = 96  # at least 2 chunks of tables.CHUNK per timed subset, so the pool is used
+SUBSET_QUICK = 96  # at least 2 chunks of sampling.CHUNK per timed subset, so the pool is used
 FLOOR_SHAPES_FULL = 60
 FLOOR_SHAPES_QUICK = 6
 
 
-_GUARD = {"open": False}
-_REAL_TASK = _tables._physics_task
-
-
-def _guarded_task(swimmer, points):
-    """``tables._physics_task`` during the build: only the timed subsets may run the BEM (a module-level
-    function, so that worker processes can unpickle it)."""
-    if not _GUARD["open"]:
-        raise RuntimeError("Table.build evaluated the BEM outside tables.sample_physics: bench_tables.py "
-                           "must be updated to the new build code (refusing to run a full build)")
-    return _REAL_TASK(swimmer, points)
-
-
 class _Interceptor:
-    """Stands in for ``tables.sample_physics`` during a build: model values + timed BEM subsets.
+    """The ``sampler`` of a build (in place of ``sample_physics``): model values + timed BEM subsets.
 
     Each call times the real BEM sampling on two random subsets of the requested shapes, once
     per worker count, interleaved (serial and parallel see the same shapes and the same load).
@@ -81,13 +70,9 @@ class _Interceptor:
         timings = {w: [] for w in self.worker_counts}
         for m, sel in sizes:
             for w in self.worker_counts:
-                _GUARD["open"] = True
-                try:
-                    t = time.perf_counter()
-                    self.real(swimmer, pts[sel], workers=w, progress=False)
-                    timings[w].append((m, time.perf_counter() - t))
-                finally:
-                    _GUARD["open"] = False
+                t = time.perf_counter()
+                self.real(swimmer, pts[sel], workers=w, progress=False)
+                timings[w].append((m, time.perf_counter() - t))
         call = {"label": label, "shapes": n, "subset_sizes": [m1, m2], "sample": pts[pick[:m2]], "by_workers": {}}
         for w, ((a, ta), (b, tb)) in timings.items():
             slope = (tb - ta) / (b - a) if b > a else tb / b
@@ -106,18 +91,12 @@ def _stubbed_build(sw: Swimmer, shipped, theta_range, step, worker_counts, subse
                    patches: bool = True) -> dict:
     """One real build with intercepted BEM sampling; estimates for every worker count."""
     model = Surrogate(shipped.theta1, shipped.theta2, shipped.A, shipped.gamma, shipped.metric)
-    stub = _Interceptor(_tables.sample_physics, model, subset, worker_counts, np.random.default_rng(seed))
-    _tables.sample_physics = stub
-    _tables._physics_task = _guarded_task
-    try:
-        t0 = time.perf_counter()
-        tab = _tables.Table.build(sw, theta_range, step, workers=1, progress=False, patches=patches)
-        wall = time.perf_counter() - t0
-    finally:
-        _tables.sample_physics = stub.real
-        _tables._physics_task = _REAL_TASK
+    stub = _Interceptor(sample_physics, model, subset, worker_counts, np.random.default_rng(seed))
+    t0 = time.perf_counter()
+    tab = build_table(sw, theta_range, step, workers=1, progress=False, patches=patches, sampler=stub)
+    wall = time.perf_counter() - t0
     if not stub.calls:
-        raise RuntimeError("Table.build no longer samples through tables.sample_physics: update bench_tables.py")
+        raise RuntimeError("build_table no longer samples through its sampler: update bench_tables.py")
     other = wall - stub.inside_s  # masks, fill, error estimate, patches' geometry, pair distances
     n = sum(c["shapes"] for c in stub.calls)
     runs = {}
@@ -140,7 +119,7 @@ def floor(sw: Swimmer, shapes, repeats: int) -> dict:
     """Median LU floor, table-entry and connection cost at ``shapes`` (serial)."""
     rng = np.random.default_rng(1)
     lu_ms, entry_ms, conn_ms, sizes = [], [], [], []
-    task = _tables._physics_task  # the table's own per-shape work (A, dA, M_r)
+    task = physics_task  # the table's own per-shape work (A, dA, M_r)
     for th in shapes:
         nk = auto_terms(sw.ellipses(th), sw.tol)
         n = sum(2 * k + 1 for k in nk)
@@ -195,7 +174,7 @@ def run(quick: bool = False, log=print, swimmer: Swimmer | None = None, shipped=
                  "patches": len(tab.patches), "computed_nodes": tab.meta["computed_nodes"]},
         "subset": {
             "per_call": subset,
-            "how": (f"`Table.build` ran for real on the {'coarse quick' if quick else 'shipped'} grid "
+            "how": (f"`build_table` ran for real on the {'coarse quick' if quick else 'shipped'} grid "
                     f"(step {build_step:g}) except the BEM, which was timed on random subsets of {subset // 2} and "
                     f"{subset} of the shapes each sampling call asked for ({serial['bem_shapes']} shapes in all), serial "
                     f"and with {cores} workers interleaved on the same shapes, and extrapolated linearly (pool start-up "

@@ -5,7 +5,7 @@ Command (writes results/paper_rotations.md and results/paper_rotations.json)::
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/paper_rotations.py [--out results]
 
 Loop (4.6): ``th1 = -1.5 + .46 cos t``, ``th2 = 1.5 - .46 sin t``, ``t in [0, 2 pi]``, integrated
-along the exact analytic path (:class:`gaitopt.ShapePath`, no samples) with the direct BEM
+along the exact analytic path (:func:`gaitopt.physics.motion.loop46`, no samples) with the direct BEM
 connection.  Sections:
 
 1. the net rotation and its convergence in the BEM tolerance ``tol`` and in the integrator's
@@ -38,11 +38,12 @@ for p in (str(ROOT), str(HERE)):
         sys.path.insert(0, p)
 
 import numpy as np  # noqa: E402
+from source_panels import PanelSwimmer  # noqa: E402
 
 from gaitopt import ShapePath, Swimmer  # noqa: E402
 from gaitopt.io.atomic import write_json, write_text  # noqa: E402
 from gaitopt.physics import se2  # noqa: E402
-from gaitopt.physics.motion import simulate  # noqa: E402
+from gaitopt.physics.motion import loop46, simulate  # noqa: E402
 
 COMMAND = "OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/paper_rotations.py"
 PAPER = {3: 0.79, 2: 0.99}  # paper sec. 4.4, coupled links
@@ -51,10 +52,7 @@ CONVERGED = {"tol": 1e-12, "rtol": 1e-12, "atol": 1e-14}
 TOLS = [1e-6, 1e-8, 1e-10, 1e-12]
 RTOLS = [1e-6, 1e-8, 1e-10, 1e-12]
 
-LOOP = ShapePath(
-    lambda t: np.array([-1.5 + 0.46 * np.cos(t), 1.5 - 0.46 * np.sin(t)]),
-    lambda t: np.array([-0.46 * np.sin(t), -0.46 * np.cos(t)]),
-)
+LOOP = loop46()
 
 
 def rotation(model, rtol=CONVERGED["rtol"], atol=CONVERGED["atol"]):
@@ -90,10 +88,6 @@ def section_rotations():
 
 
 def section_panels(panels=(10, 20, 40, 80, 160)):
-    try:
-        from source_panels import PanelSwimmer
-    except ImportError as err:  # the baseline lives in another benchmark module
-        return {"error": f"benchmarks/source_panels.py not importable: {err}"}
     out = {}
     for links in (3, 2):
         out[links] = {n: rotation(PanelSwimmer(Swimmer(links=links), panels=n), rtol=1e-9, atol=1e-11) for n in panels}
@@ -133,7 +127,13 @@ def section_small_loops(th0=(0.6, -0.9), radii=(0.2, 0.1, 0.05, 0.025, 0.0125)):
     return {"theta0": th0.tolist(), "gamma_theta0": g0.tolist(), "rows": rows, "rate": rate, "rotation_rate": rate_w}
 
 
-def markdown(rot, panels, gaps, small, seconds):
+def _by_body(rot):
+    return {(r["links"], r["hydrodynamics"]): r for r in rot}
+
+
+def _rotation_tables(rot, seconds):
+    """Header and section 1: the converged rotations and their convergence in tol and rtol."""
+    by = _by_body(rot)
     L = [
         "# Net rotation of the paper's loop (4.6)",
         "",
@@ -141,14 +141,13 @@ def markdown(rot, panels, gaps, small, seconds):
         "",
         "Loop (4.6): th1 = -1.5 + .46 cos t, th2 = 1.5 - .46 sin t, t in [0, 2 pi] (clockwise in the",
         "shape plane), exact analytic path, direct BEM connection, DOP853. Body: a = 20, a/b = 10,",
-        "hinge gap 2 (README conventions). Converged settings: BEM tol 1e-12, rtol 1e-12, atol 1e-14.",
+        "hinge gap 2 (conventions: docs/theory.md). Converged settings: BEM tol 1e-12, rtol 1e-12, atol 1e-14.",
         "",
         "## 1. Net rotation (rad)",
         "",
         "| body | paper (coupled) | ours, coupled | ours, decoupled | Stokes check, coupled | Stokes check, decoupled |",
         "|---|---|---|---|---|---|",
     ]
-    by = {(r["links"], r["hydrodynamics"]): r for r in rot}
     for links in (3, 2):
         c, d = by[(links, "coupled")], by[(links, "decoupled")]
         L.append(
@@ -179,24 +178,28 @@ def markdown(rot, panels, gaps, small, seconds):
     ]
     for r in rot:
         L.append(f"| {r['links']} links {r['hydrodynamics']} | " + " | ".join(f"{r['vs_rtol'][t]:.10f}" for t in RTOLS) + " |")
+    return L
+
+
+def _alternatives_tables(rot, panels, gaps):
+    """Section 2: the source-panel BEM and other readings of the hinge gap."""
+    by = _by_body(rot)
+    L = []
     L += ["", "## 2. What the differences are not", ""]
-    if "error" in panels:
-        L.append(f"(source-panel baseline unavailable: {panels['error']})")
-    else:
-        ns = list(panels[3])
-        L += [
-            "A constant-strength source-panel BEM (the method of the paper's reference [4]; panels",
-            "equispaced in the ellipse parameter), same reduction and integrator (rtol 1e-9):",
-            "",
-            "| body | " + " | ".join(f"{n} panels" for n in ns) + " | ours (converged) | paper |",
-            "|---|" + "---|" * (len(ns) + 2),
-        ]
-        for links in (3, 2):
-            L.append(
-                f"| {links} links coupled | "
-                + " | ".join(f"{panels[links][n]:.4f}" for n in ns)
-                + f" | {by[(links, 'coupled')]['converged']:.4f} | {PAPER[links]:.2f} |"
-            )
+    ns = list(panels[3])
+    L += [
+        "A constant-strength source-panel BEM (the method of the paper's reference [4]; panels",
+        "equispaced in the ellipse parameter), same reduction and integrator (rtol 1e-9):",
+        "",
+        "| body | " + " | ".join(f"{n} panels" for n in ns) + " | ours (converged) | paper |",
+        "|---|" + "---|" * (len(ns) + 2),
+    ]
+    for links in (3, 2):
+        L.append(
+            f"| {links} links coupled | "
+            + " | ".join(f"{panels[links][n]:.4f}" for n in ns)
+            + f" | {by[(links, 'coupled')]['converged']:.4f} | {PAPER[links]:.2f} |"
+        )
     gs = list(gaps[0]["rotation_by_hinge_gap"])
     L += [
         "",
@@ -207,23 +210,27 @@ def markdown(rot, panels, gaps, small, seconds):
     ]
     for r in gaps:
         L.append(f"| {r['links']} links {r['hydrodynamics']} | " + " | ".join(f"{r['rotation_by_hinge_gap'][g]:.4f}" for g in gs) + " |")
+    return L
+
+
+def _discussion(rot, panels, gaps):
+    """Section 3: what the converged values and section 2 say about the paper's numbers."""
+    by = _by_body(rot)
+    L = []
     c3, d3, c2 = by[(3, "coupled")]["converged"], by[(3, "decoupled")]["converged"], by[(2, "coupled")]["converged"]
     d_tol = max(abs(r["vs_tol"][1e-8] - r["vs_tol"][1e-12]) for r in rot if "vs_tol" in r)
     d_rtol = max(abs(r["vs_rtol"][1e-8] - r["vs_rtol"][1e-12]) for r in rot)
     d_stokes = max(abs(r["stokes_disk_integral"] - r["converged"]) for r in rot)
     g3 = gaps[0]["rotation_by_hinge_gap"]
     gap_spread = max(abs(v / g3[2.0] - 1.0) for v in g3.values())
-    if "error" in panels:
-        panel_text = ["(The source-panel comparison could not run.)"]
-    else:
-        p3 = list(panels[3].values())
-        from_above = all(x > y for x, y in zip(p3, p3[1:])) and p3[-1] > c3
-        bracket = [(n, m) for n, m in zip(list(panels[2]), list(panels[2])[1:]) if (panels[2][n] - 0.99) * (panels[2][m] - 0.99) <= 0]
-        panel_text = [
-            "A source-panel BEM like the paper's " + ("converges to our value from above" if from_above else "does not converge monotonically")
-            + f" (section 2: {p3[0]:.3f} at {list(panels[3])[0]} panels per ellipse, {p3[-1]:.3f} at {list(panels[3])[-1]}), so a",
-            "coarse 2006 panel resolution would have given a *larger* three-link rotation, not 0.79;",
-        ]
+    p3 = list(panels[3].values())
+    from_above = all(x > y for x, y in zip(p3, p3[1:])) and p3[-1] > c3
+    bracket = [(n, m) for n, m in zip(list(panels[2]), list(panels[2])[1:]) if (panels[2][n] - 0.99) * (panels[2][m] - 0.99) <= 0]
+    panel_text = [
+        "A source-panel BEM like the paper's " + ("converges to our value from above" if from_above else "does not converge monotonically")
+        + f" (section 2: {p3[0]:.3f} at {list(panels[3])[0]} panels per ellipse, {p3[-1]:.3f} at {list(panels[3])[-1]}), so a",
+        "coarse 2006 panel resolution would have given a *larger* three-link rotation, not 0.79;",
+    ]
     L += [
         "",
         "## 3. Discussion",
@@ -246,11 +253,17 @@ def markdown(rot, panels, gaps, small, seconds):
         + (
             f" The source-panel BEM passes through 0.99 between {bracket[0][0]} and {bracket[0][1]} panels per ellipse:"
             " a resolution effect of this size is plausible for the paper's value."
-            if "error" not in panels and bracket
+            if bracket
             else " The source-panel BEM does not pass through 0.99 at the resolutions tried."
         ),
         "",
     ]
+    return L
+
+
+def _small_loops_table(small):
+    """Section 4: the rate at which small circles approach the first Magnus term."""
+    L = []
     L += [
         "## 4. Small loops: rate of log s(T) -> -eps gamma(th0)",
         "",
@@ -270,6 +283,12 @@ def markdown(rot, panels, gaps, small, seconds):
         "zero over a disk centred at th0).",
         "",
     ]
+    return L
+
+
+def markdown(rot, panels, gaps, small, seconds):
+    """The Markdown report of the four sections."""
+    L = _rotation_tables(rot, seconds) + _alternatives_tables(rot, panels, gaps) + _discussion(rot, panels, gaps) + _small_loops_table(small)
     return "\n".join(L)
 
 

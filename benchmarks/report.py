@@ -152,7 +152,7 @@ def _tables(t: dict) -> list[str]:
         f"Floor, averaged over {fl['shapes']} of the subset shapes: one dense LU of the BEM's collocation matrix "
         f"(median size {fl['median_unknowns']:g}, `scipy.linalg.lu_factor` + `lu_solve`, {fl['rhs']} right-hand "
         f"sides) takes {fl['lu_ms']:.3f} ms.  One table entry (A, dA/dθ for γ, and M_r: "
-        f"`tables._physics_task`, serial) takes {fl['entry_ms']:.3f} ms = **{fl['ratio']:.1f}× the floor**; one "
+        f"`surrogate.sampling.physics_task`, serial) takes {fl['entry_ms']:.3f} ms = **{fl['ratio']:.1f}× the floor**; one "
         f"connection alone {fl['connection_ms']:.3f} ms = {fl['connection_ratio']:.1f}×.",
     ]
     return lines
@@ -233,7 +233,7 @@ def _scaling(s: dict) -> list[str]:
 
 
 def summary(res: dict) -> list[str]:
-    """Headline numbers (also the README fragment), one bullet per part."""
+    """Headline numbers (also in docs/benchmarks.md), one bullet per part."""
     m = res["machine"]
     took = f"{res['wall_s'] / 60:.0f} min" if res["wall_s"] >= 120 else f"{res['wall_s']:.0f} s"
     out = [f"Measured by `{res['command']}` ({took}) on {m['cpu']} ({m['cores']} cores, "

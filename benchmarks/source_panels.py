@@ -48,7 +48,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from _common import connection_from_inertia
 from numpy.typing import ArrayLike, NDArray
 
 from gaitopt.physics.geometry import Ellipse
@@ -194,4 +193,4 @@ class PanelSwimmer:
     def connection(self, theta: ArrayLike) -> NDArray:
         """Local connection ``A(theta)`` (3, 2), rows (u, v, omega), columns (th1, th2) (eq. 2.9)."""
         th = np.asarray(theta, dtype=float)
-        return connection_from_inertia(self.swimmer, th, self.total_inertia(th))
+        return self.swimmer.connection_from_inertia(th, self.total_inertia(th))

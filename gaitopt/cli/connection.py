@@ -21,6 +21,7 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Print ``A(theta)`` (eq. 2.9) and the curvature (eq. 4.2) at ``args.theta`` (or JSON)."""
     sw = swimmer_from_args(args)
     th = np.array(args.theta, dtype=float)
     if not np.all(np.isfinite(th)):

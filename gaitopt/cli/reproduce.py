@@ -1,4 +1,43 @@
-"""``gaitopt reproduce``: the paper's report (results/REPORT.md)."""
+"""``gaitopt reproduce [--quick] [--out DIR] [--grid N] [--no-progress]``: the paper's report (results/REPORT.md)."""
 
-# TODO(re-layout): move the argparse code of gaitopt.reproduce.report here (register(sub), run(args)).
-from gaitopt.reproduce.report import register_cli as register  # noqa: F401
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from gaitopt.errors import UserError
+from gaitopt.reproduce.report import run as run_report
+from gaitopt.reproduce.settings import GRID_RANGE
+
+
+def register(sub) -> None:
+    """Add the ``reproduce`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser("reproduce", help="regenerate the paper's figures and claims (results/REPORT.md)")
+    p.add_argument("--quick", action="store_true", help="coarse grids built on the fly (well under two minutes)")
+    p.add_argument("--out", default="results", help="output directory (default results/)")
+    p.add_argument("--grid", type=int, default=None,
+                   help="points per axis of maps sampled on the fly (default 13 with --quick, 59 for the decoupled maps)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    """The flags' errors, before anything is written: ``--grid`` out of range, ``--out`` not a usable directory."""
+    lo, hi = GRID_RANGE
+    if args.grid is not None and not (lo <= args.grid <= hi):
+        raise UserError(f"--grid: {args.grid!r}: an integer number of points per axis in [{lo}, {hi}] is allowed")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out: {str(out)!r} is an existing file; a directory (created if missing) is required")
+    try:
+        (out / "report").mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UserError(f"--out: {str(out)!r}: cannot create the directory ({err.strerror})") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``gaitopt reproduce``: write the report and say where."""
+    _check_args(args)
+    res = run_report(args.out, quick=args.quick, grid=args.grid, progress=not args.no_progress)
+    print(f"wrote {Path(args.out) / 'REPORT.md'} and {Path(args.out) / 'report'}/ ({res['runtime_s']:.0f} s)")
+    return 0

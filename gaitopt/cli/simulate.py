@@ -8,6 +8,8 @@ import json
 import numpy as np
 
 from gaitopt.cli.common import add_swimmer_args, swimmer_from_args
+from gaitopt.io.gaitfile import read_gait_csv
+from gaitopt.physics.motion import simulate
 
 
 def register(sub) -> None:
@@ -20,9 +22,7 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gaitopt.io.gaitfile import read_gait_csv
-    from gaitopt.physics.motion import simulate
-
+    """Integrate the gait CSV ``args.gait`` with the direct BEM connection; print the final pose (or JSON)."""
     sw = swimmer_from_args(args)
     t, th = read_gait_csv(args.gait)
     for k in range(t.size):

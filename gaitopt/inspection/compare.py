@@ -1,13 +1,13 @@
-"""Optimal gait versus curvature-inspection gait for the same target: ``gaitopt compare``.
+"""Optimal gait versus curvature-inspection gait for the same target (``gaitopt compare``).
 
 For a problem file with a pure rotation target (``beta``) or a sideways target (``y``, with ``x``
 and ``beta`` zero or free) on a closed loop, :func:`compare_problem`
 
-1. designs the matching inspection gait at the problem's period (:mod:`gaitopt.inspection.gaits`): a
-   circle about a centre (default (-1.5, 1.5), the paper's (4.6)), or, when the problem's loop
+1. designs the matching inspection gait at the problem's period (:mod:`gaitopt.inspection.design`):
+   a circle about a centre (default (-1.5, 1.5), the paper's (4.6)), or, when the problem's loop
    starts at the straight shape, the loop from straight (Fig. 7); for ``y`` a small circle about
    a zero of ``(gamma_omega, gamma_u)`` whose radius is refined on the surrogate to meet ``y``;
-2. solves the optimal gait (:func:`gaitopt.optimal.ocp.solve_problem`), seeded with the inspection gait
+2. solves the optimal gait (:func:`gaitopt.optimal.multistart.solve_problem`), seeded with the inspection gait
    as well as the usual multistart loops, so the optimum can only improve on it;
 3. re-simulates both with the direct BEM, evaluates each under all three objectives (path,
    energy, torque: :func:`gaitopt.optimal.objectives.gait_costs` on the same surrogate and fine grid),
@@ -21,15 +21,29 @@ gaits (``optimal/`` and ``inspection/``: gait.csv/json/npz/mat/png).
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from gaitopt.errors import UserError
-from gaitopt.inspection import gaits
+from gaitopt.inspection.design import circle_rotation_gait, rotation_gait_from_straight, sideways_gait
+from gaitopt.inspection.loops import LoopGait
+from gaitopt.inspection.report import simulate_gait
+from gaitopt.inspection.stokes import enclosed_curvatures
+from gaitopt.io.atomic import write_json, write_text, write_with
+from gaitopt.io.gaitfile import Gait, write_gait
+from gaitopt.optimal.multistart import solve_problem
+from gaitopt.optimal.objectives import gait_costs
+from gaitopt.optimal.problem import Problem
+from gaitopt.physics.swimmer import Swimmer
+from gaitopt.plotting.common import figure_png, new_figure
+from gaitopt.plotting.gait import gait_figure
+from gaitopt.plotting.shape_space import curvature_map, draw_zero_contour, shape_loop
+from gaitopt.surrogate.store import surrogate_for
 
 #: relative slack when checking that the optimum costs no more than the inspection gait
 COST_SLACK = 1e-3
@@ -40,7 +54,7 @@ class NotConverged(RuntimeError):
     """No start of the optimal-gait solve converged (``gaitopt compare`` exits with status 1)."""
 
 
-def inspection_for(problem, surrogate, centre=None, swimmer=None) -> gaits.LoopGait:
+def inspection_for(problem: Problem, surrogate, centre: ArrayLike | None = None, swimmer: Swimmer | None = None) -> LoopGait:
     """The inspection gait matching ``problem``'s target, at its period and inside its shape box.
 
     Raises :class:`UserError` for targets the inspection method does not cover (open segments,
@@ -58,14 +72,14 @@ def inspection_for(problem, surrogate, centre=None, swimmer=None) -> gaits.LoopG
             raise UserError(f"{src}: gait.start = {list(g.start)}: compare supports loops starting at [0, 0] or free")
         if straight:
             if centre is not None:
-                raise UserError("--centre: not used when the problem's loop starts straight (gait.start = [0, 0])")
-            return gaits.rotation_gait_from_straight(surrogate, tgt.beta, **opts)
-        return gaits.circle_rotation_gait(surrogate, tgt.beta, centre=(-1.5, 1.5) if centre is None else centre, **opts)
+                raise UserError("centre: not used when the problem's loop starts straight (gait.start = [0, 0])")
+            return rotation_gait_from_straight(surrogate, tgt.beta, **opts)
+        return circle_rotation_gait(surrogate, tgt.beta, centre=(-1.5, 1.5) if centre is None else centre, **opts)
     if nonzero == {"y"}:
         if g.start is not None:
             raise UserError(f"{src}: gait.start = {list(g.start)}: the sideways inspection gait is a circle about a "
                             "zero-curvature point; remove gait.start")
-        return gaits.sideways_gait(surrogate, tgt.y, refine=True, **opts)
+        return sideways_gait(surrogate, tgt.y, refine=True, **opts)
     raise UserError(
         f"{src}: target = {tgt.as_dict()}: compare supports a net rotation (beta) or a sideways move (y), with the "
         "other components zero or free"
@@ -73,14 +87,14 @@ def inspection_for(problem, surrogate, centre=None, swimmer=None) -> gaits.LoopG
 
 
 def loop_geometry(surrogate, theta: np.ndarray) -> dict:
-    """Length and signed area of a closed shape loop (n, 2), and the curvature it encloses."""
+    """Length and signed area of a closed shape loop (n, 2), and the curvature it encloses (eq. 3.5)."""
     th = np.asarray(theta, dtype=float)
     if not np.allclose(th[0], th[-1], atol=1e-9):
         th = np.vstack([th, th[:1]])
     seg = np.diff(th, axis=0)
     x, y = th[:-1, 0], th[:-1, 1]
     area = 0.5 * float(np.sum(x * seg[:, 1] - y * seg[:, 0]))  # shoelace, ccw positive
-    enclosed = gaits.enclosed_curvatures(surrogate, th[:-1])
+    enclosed = enclosed_curvatures(surrogate, th[:-1])
     return {
         "loop_length": float(np.sum(np.linalg.norm(seg, axis=1))),
         "loop_area": area,
@@ -90,25 +104,80 @@ def loop_geometry(surrogate, theta: np.ndarray) -> dict:
 
 
 def _gait_summary(gait, costs: dict, swimmer, surrogate, csv_path: Path, extra: dict, clearance_tol: float) -> dict:
-    gaps = np.array([swimmer.min_distance(th) for th in gait.theta])
-    k = int(np.argmin(gaps))
+    gap, where = swimmer.min_gap(gait.theta)
     return {
         "achieved_bem": gait.poses[-1].tolist(),
         "cost": {name: float(costs[name]) for name in ("path", "energy", "torque")},
         "period": float(gait.t[-1] - gait.t[0]),
         "max_abs_theta": float(np.max(np.abs(gait.theta))),
-        "min_clearance": float(gaps[k]),
-        "min_clearance_theta": gait.theta[k].tolist(),
+        "min_clearance": gap,
+        "min_clearance_theta": where.tolist(),
         "clearance_required": float(swimmer.clearance),
-        "clearance_ok": bool(gaps[k] >= swimmer.clearance * (1.0 - clearance_tol)),
+        "clearance_ok": bool(gap >= swimmer.clearance * (1.0 - clearance_tol)),
         "gait_csv": str(csv_path),
         **loop_geometry(surrogate, gait.theta),
         **extra,
     }
 
 
-def compare_problem(problem, out_dir, surrogate=None, starts=None, workers=None, verbose=False, centre=None,
-                    progress=print) -> dict:
+def _solve_optimal(problem, sur, insp: LoopGait, starts, workers, verbose, progress):
+    """The optimal gait, seeded with the inspection gait too, verified with the direct BEM."""
+    t_s, th_s, _ = insp.samples(201)
+    sol = solve_problem(problem, sur, starts=starts, workers=workers, verbose=verbose, initial_guesses=[(t_s, th_s)],
+                        progress=progress)
+    if not sol.success:
+        raise NotConverged(f"{problem.name}: no start converged: {sol.status}: {sol.explanation}")
+    # the optimum presses against the clearance; the BEM accepts shapes down to the problem's
+    # verification allowance (verify.clearance_tol) -- Swimmer.connection rejects anything closer
+    # than its own clearance, so simulate with the allowance as that clearance
+    sw = problem.swimmer
+    sol.verify(sw.with_(clearance=sw.clearance * (1.0 - problem.verify.clearance_tol)))
+    return sol
+
+
+def _write_inspection(out: Path, problem, sur, insp: LoopGait, gait: Gait, costs: dict) -> dict:
+    """Export the inspection gait to ``out`` (gait.csv/json/npz/mat/png); return the paths."""
+    sw = problem.swimmer
+    info = {
+        "source": "inspection",
+        "problem": problem.as_dict(),
+        "swimmer": sw.as_dict(),
+        "design": insp.design,
+        "params": insp.params,
+        "kind": insp.kind,
+        "achieved_bem": gait.poses[-1].tolist(),
+        "costs": costs,
+    }
+    paths = write_gait(out, gait, info)
+    comp = "omega" if problem.target.beta else "v"
+    fig = figure_png(gait_figure(gait, sw, sur, title=f"inspection gait ({insp.kind})", component=comp,
+                                 theta_max=problem.gait.theta_max))
+    write_with(out / "gait.png", lambda tmp: tmp.write_bytes(fig))
+    return paths
+
+
+def _cost_check(G_opt: dict, G_insp: dict, obj: str) -> dict:
+    """Whether the optimum is no costlier under its own objective than an inspection gait meeting the target."""
+    not_costlier = bool(G_opt["cost"][obj] <= G_insp["cost"][obj] * (1.0 + COST_SLACK))
+    # the optimum can only be required to beat gaits that solve the same problem: an inspection
+    # gait whose parasitic motion misses a targeted component (sideways: x, beta) is not one
+    feasible = bool(G_insp["target_errors"]["target_met"])
+    if feasible:
+        cost_check = "passed" if not_costlier else "FAILED"
+    else:
+        cost_check = "not applicable: the inspection gait misses the target (" + ", ".join(
+            f"{k} {v:.3g}" for k, v in G_insp["target_errors"].items() if k.endswith("_error")) + ")"
+    return {
+        "cost_ratio_optimal_over_inspection": {k: G_opt["cost"][k] / G_insp["cost"][k] for k in G_opt["cost"]},
+        "optimal_not_costlier": not_costlier,
+        "inspection_meets_target": feasible,
+        "cost_check": cost_check,
+    }
+
+
+def compare_problem(problem: Problem, out_dir: str | Path, surrogate=None, starts: int | None = None,
+                    workers: int | None = None, verbose: bool = False, centre: ArrayLike | None = None,
+                    progress: Callable[[str], None] | None = print) -> dict:
     """Solve ``problem``, design its inspection gait, compare them and write the outputs.
 
     Returns the ``comparison.json`` dictionary.  Nothing is written until both gaits are
@@ -121,64 +190,32 @@ def compare_problem(problem, out_dir, surrogate=None, starts=None, workers=None,
     >>> res["optimal"]["cost"]["path"] <= res["inspection"]["cost"]["path"]  # doctest: +SKIP
     True
     """
-    from gaitopt.io.atomic import write_json, write_text, write_with
-    from gaitopt.io.gaitfile import Gait, write_gait
-    from gaitopt.optimal.objectives import gait_costs
-    from gaitopt.optimal.ocp import default_surrogate, solve_problem
-    from gaitopt.plotting.plots import figure_png
-
     say = progress or (lambda s: None)
     t0 = time.perf_counter()
     sw = problem.swimmer
-    sur = default_surrogate(problem) if surrogate is None else surrogate
+    sur = surrogate_for(sw) if surrogate is None else surrogate
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: not a folder")
+        raise UserError(f"out_dir {out}: not a folder")
 
     # 1. the inspection gait, simulated with the direct BEM on the problem's fine grid
     n = problem.verify.samples
     insp = inspection_for(problem, sur, centre=centre, swimmer=sw)
-    insp_gait = gaits.simulate_gait(sw, insp, n)
+    insp_gait = simulate_gait(sw, insp, n)
     insp_costs = gait_costs(insp_gait.t, insp_gait.theta, insp_gait.dtheta, sur, insp.accelerations(n))
     say(f"inspection gait ({insp.kind}, {insp.params}): BEM pose {np.round(insp_gait.poses[-1], 6).tolist()}, "
         f"{problem.objective} cost {insp_costs[problem.objective]:.6g}")
-
     # 2. the optimal gait, seeded with the inspection gait too
-    t_s, th_s, _ = insp.samples(201)
-    sol = solve_problem(problem, sur, starts=starts, workers=workers, verbose=verbose, initial_guesses=[(t_s, th_s)],
-                        progress=progress)
-    if not sol.success:
-        raise NotConverged(f"{problem.name}: no start converged: {sol.status}: {sol.explanation}")
-    # the optimum presses against the clearance; the BEM accepts shapes down to the problem's
-    # verification allowance (verify.clearance_tol) -- Swimmer.connection rejects anything closer
-    # than its own clearance, so simulate with the allowance as that clearance
-    allowance = sw.clearance * (1.0 - problem.verify.clearance_tol)
-    sol.verify(sw.with_(clearance=allowance))
-    opt_costs = sol.costs
-    seeded = sol.starts[0] if sol.starts else {}
-
+    sol = _solve_optimal(problem, sur, insp, starts, workers, verbose, progress)
     # 3. everything is computed: write
     paths_opt = sol.export(out / "optimal")
-    info_insp = {
-        "source": "inspection",
-        "problem": problem.as_dict(),
-        "swimmer": gaits.swimmer_info(sw),
-        "design": insp.design,
-        "params": insp.params,
-        "kind": insp.kind,
-        "achieved_bem": insp_gait.poses[-1].tolist(),
-        "costs": insp_costs,
-    }
-    paths_insp = write_gait(out / "inspection", insp_gait, info_insp)
-    fig_insp = figure_png(_gait_fig(insp_gait, sw, sur, problem, f"inspection gait ({insp.kind})"))
-    write_with(out / "inspection" / "gait.png", lambda tmp: tmp.write_bytes(fig_insp))
-
+    paths_insp = _write_inspection(out / "inspection", problem, sur, insp, insp_gait, insp_costs)
     bem_opt = Gait(sol.gait.t, sol.gait.theta, sol.gait.dtheta, sol.bem_poses)
     G_opt = _gait_summary(
-        bem_opt, opt_costs, sw, sur, paths_opt["csv"],
+        bem_opt, sol.costs, sw, sur, paths_opt["csv"],
         {"objective_value_nlp": sol.objective, "status": sol.status, "passed": sol.passed,
          "target_errors": sol.errors, "best_start": sol.best_start, "best_start_label": sol.label,
-         "inspection_seed": seeded, "local_minima": len(sol.local_minima)},
+         "inspection_seed": sol.starts[0] if sol.starts else {}, "local_minima": len(sol.local_minima)},
         problem.verify.clearance_tol,
     )
     G_insp = _gait_summary(
@@ -187,28 +224,15 @@ def compare_problem(problem, out_dir, surrogate=None, starts=None, workers=None,
         problem.verify.clearance_tol,
     )
     obj = problem.objective
-    ratio = {k: G_opt["cost"][k] / G_insp["cost"][k] for k in G_opt["cost"]}
-    not_costlier = bool(G_opt["cost"][obj] <= G_insp["cost"][obj] * (1.0 + COST_SLACK))
-    # the optimum can only be required to beat gaits that solve the same problem: an inspection
-    # gait whose parasitic motion misses a targeted component (sideways: x, beta) is not one
-    feasible = bool(G_insp["target_errors"]["target_met"])
-    if feasible:
-        cost_check = "passed" if not_costlier else "FAILED"
-    else:
-        cost_check = "not applicable: the inspection gait misses the target (" + ", ".join(
-            f"{k} {v:.3g}" for k, v in G_insp["target_errors"].items() if k.endswith("_error")) + ")"
     result = {
         "problem": problem.name,
         "source": problem.source,
         "objective": obj,
-        "swimmer": gaits.swimmer_info(sw),
+        "swimmer": sw.as_dict(),
         "target": problem.target.as_dict(),
         "optimal": G_opt,
         "inspection": G_insp,
-        "cost_ratio_optimal_over_inspection": ratio,
-        "optimal_not_costlier": not_costlier,
-        "inspection_meets_target": feasible,
-        "cost_check": cost_check,
+        **_cost_check(G_opt, G_insp, obj),
         "command": "gaitopt " + " ".join(sys.argv[1:]) if sys.argv and "gaitopt" in sys.argv[0] else None,
         "wall_s": time.perf_counter() - t0,
     }
@@ -216,23 +240,14 @@ def compare_problem(problem, out_dir, surrogate=None, starts=None, workers=None,
     write_json(out / "comparison.json", result)
     write_text(out / "comparison.md", comparison_markdown(result))
     write_with(out / "comparison.png", lambda tmp: tmp.write_bytes(fig))
-    if cost_check == "FAILED":
+    if result["cost_check"] == "FAILED":
         say(f"WARNING: the optimum costs more than the inspection gait under its own objective ({obj}): "
             f"{G_opt['cost'][obj]:.6g} > {G_insp['cost'][obj]:.6g}, although both meet the target")
     return result
 
 
-def _gait_fig(gait, swimmer, surrogate, problem, title):
-    from gaitopt.plotting.plots import gait_figure
-
-    comp = "omega" if problem.target.beta else "v"
-    return gait_figure(gait, swimmer, surrogate, title=title, component=comp, theta_max=problem.gait.theta_max)
-
-
 def comparison_figure(problem, surrogate, theta_opt, theta_insp, result):
     """Both loops on the curvature map (gamma_omega for rotations, gamma_v for sideways moves)."""
-    from gaitopt.plotting.plots import curvature_map, new_figure, shape_loop
-
     comp = "omega" if problem.target.beta else "v"
     fig = new_figure(1, 2 if comp == "v" else 1, size=(11.0, 5.6) if comp == "v" else (6.2, 5.8))
     axes = fig.axes
@@ -258,8 +273,8 @@ def comparison_figure(problem, surrogate, theta_opt, theta_insp, result):
         gam = surrogate.curvature(P)
         cs = ax.contourf(g1, g2, gam[..., 1].T, 30, cmap="RdBu_r")
         fig.colorbar(cs, ax=ax, shrink=0.8, label=r"$\gamma_v$")
-        ax.contour(g1, g2, gam[..., 2].T, [0.0], colors="tab:blue", linewidths=1.2)
-        ax.contour(g1, g2, gam[..., 0].T, [0.0], colors="m", linewidths=1.2)
+        draw_zero_contour(ax, g1, g2, gam[..., 2], colors="tab:blue", linewidths=1.2)
+        draw_zero_contour(ax, g1, g2, gam[..., 0], colors="m", linewidths=1.2)
         shape_loop(ax, theta_opt, color="k")
         shape_loop(ax, theta_insp, color="tab:green")
         ax.set_aspect("equal")
@@ -317,58 +332,3 @@ def _fmt_params(p: dict) -> str:
         else:
             parts.append(f"{k} = {v}")
     return "(" + ", ".join(parts) + ")"
-
-
-# ---------------------------------------------------------------------------------------------
-# CLI
-# ---------------------------------------------------------------------------------------------
-def _cmd_compare(args: argparse.Namespace) -> int:
-    from gaitopt.optimal.problem import load_problem
-
-    problem = load_problem(args.problem)
-    out = Path(args.out) if args.out else Path("results") / f"compare_{problem.name}"
-    try:
-        res = compare_problem(problem, out, starts=args.starts, workers=args.workers, verbose=args.verbose,
-                              centre=args.centre)
-    except NotConverged as err:
-        print(f"gaitopt: compare: {err}", file=sys.stderr)
-        return 1
-    o, i = res["optimal"], res["inspection"]
-    obj = res["objective"]
-    print(f"optimal:    BEM pose {np.round(o['achieved_bem'], 5).tolist()}, {obj} cost {o['cost'][obj]:.6g}")
-    print(f"inspection: BEM pose {np.round(i['achieved_bem'], 5).tolist()}, {obj} cost {i['cost'][obj]:.6g}")
-    print(f"wrote comparison.json, comparison.md, comparison.png, optimal/, inspection/ to {out}/")
-    if res["cost_check"] == "FAILED":
-        print(f"gaitopt: compare: the optimum costs more than the inspection gait under {obj}", file=sys.stderr)
-        return 3
-    return 0
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: a positive integer is allowed")
-    return v
-
-
-def register_cli(subparsers) -> None:
-    """Add ``gaitopt compare PROBLEM.toml [--out DIR] [--starts N] [--workers N] [--centre C1 C2] [--verbose]``."""
-    p = subparsers.add_parser(
-        "compare",
-        help="optimal gait vs the curvature-inspection gait for the same target (costs, motion, clearance)",
-        description="Solve a problem file, design the curvature-inspection gait for the same target and period, "
-        "re-simulate both with the direct BEM and tabulate them (comparison.json/md/png). Exit 0 ok, 1 not converged, "
-        "2 bad input, 3 the optimum costs more than an inspection gait that meets the same target.",
-    )
-    p.add_argument("problem", help="problem file (TOML) with a rotation (beta) or sideways (y) target")
-    p.add_argument("--out", help="output folder (default results/compare_<problem name>/)")
-    p.add_argument("--starts", type=_positive_int, help="multistart loops besides the inspection seed (default: solver.starts)")
-    p.add_argument("--workers", type=_positive_int, help="worker processes (default: min(starts, CPUs))")
-    p.add_argument("--centre", "--center", nargs=2, type=float, default=None, metavar=("TH1", "TH2"),
-                   help="centre of the inspection circle for rotations (default -1.5 1.5)")
-    p.add_argument("--verbose", action="store_true", help="show IPOPT's raw output")
-    p.set_defaults(func=_cmd_compare)
-

@@ -17,6 +17,15 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     On an exception the temporary file is removed and ``path`` is left untouched, so a reader
     never sees a half-written file.  ``suffix`` (default: that of ``path``) keeps writers that
     look at the extension (numpy, matplotlib) happy.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> f = Path(tempfile.mkdtemp()) / "a.txt"
+    >>> with atomic_path(f) as tmp:
+    ...     _ = tmp.write_text("done")
+    >>> f.read_text(), os.listdir(f.parent)
+    ('done', ['a.txt'])
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -37,13 +46,21 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
 
 
 def write_text(path: str | os.PathLike, text: str) -> None:
-    """Atomically write a text file."""
+    """Atomically write a text file (parent folders are created)."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
 
 
 def write_json(path: str | os.PathLike, obj, indent: int = 2) -> None:
-    """Atomically write JSON (non-finite floats are written as null)."""
+    """Atomically write JSON: numpy arrays and scalars as lists and numbers, non-finite floats as null.
+
+    Examples
+    --------
+    >>> import tempfile, numpy as np
+    >>> f = Path(tempfile.mkdtemp()) / "a.json"
+    >>> write_json(f, {"x": float("nan"), "a": np.arange(2)}, indent=None); f.read_text()
+    '{"x": null, "a": [0, 1]}\\n'
+    """
 
     def clean(o):
         if isinstance(o, float) and not (o == o and abs(o) != float("inf")):
@@ -62,6 +79,6 @@ def write_json(path: str | os.PathLike, obj, indent: int = 2) -> None:
 
 
 def write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -> None:
-    """Atomically write ``path`` by calling ``writer(tmp_path)``."""
+    """Atomically write ``path`` by calling ``writer(tmp_path)`` (for writers that want a file name)."""
     with atomic_path(path) as tmp:
         writer(tmp)

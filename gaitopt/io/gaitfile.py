@@ -52,15 +52,24 @@ class Gait:
             setattr(self, name, v)
 
     def table(self) -> NDArray:
-        """The CSV columns as an (n, 8) array."""
+        """The CSV columns (:data:`CSV_COLUMNS`) as an (n, 8) array."""
         return np.column_stack([self.t, self.theta, self.dtheta, self.poses])
 
     def csv_text(self) -> str:
+        """The CSV file's text: a header of :data:`CSV_COLUMNS`, then one row per sample at full precision.
+
+        Examples
+        --------
+        >>> g = Gait([0.0, 1.0], [[0, 0], [1, 1]], [[1, 1], [1, 1]], [[0, 0, 0], [1, 2, 3]])
+        >>> g.csv_text().splitlines()[0]
+        't,theta1,theta2,dtheta1,dtheta2,x,y,beta'
+        """
         buf = io.StringIO()
         np.savetxt(buf, self.table(), delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
         return buf.getvalue()
 
     def as_dict(self) -> dict:
+        """The samples as JSON-able lists: ``t``, ``theta``, ``dtheta``, ``poses``."""
         return {name: getattr(self, name).tolist() for name in ("t", "theta", "dtheta", "poses")}
 
 
@@ -68,6 +77,13 @@ def write_gait(out_dir: str | Path, gait: Gait, info: dict, stem: str = "gait") 
     """Write ``<stem>.csv/.json/.npz/.mat`` into ``out_dir`` atomically; return their paths.
 
     ``info`` (JSON-serialisable) goes into the JSON file beside the samples.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> g = Gait([0.0, 1.0], [[0, 0], [1, 1]], [[1, 1], [1, 1]], [[0, 0, 0], [1, 2, 3]])
+    >>> sorted(write_gait(tempfile.mkdtemp(), g, {"source": "demo"}))
+    ['csv', 'json', 'mat', 'npz']
     """
     from scipy.io import savemat
 
@@ -98,13 +114,34 @@ def write_gait(out_dir: str | Path, gait: Gait, info: dict, stem: str = "gait") 
 
 
 def read_gait_npz(path: str | Path) -> Gait:
-    """Load a gait written by :func:`write_gait`."""
+    """Load a gait written by :func:`write_gait` from its ``.npz`` file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> g = Gait([0.0, 1.0], [[0, 0], [1, 1]], [[1, 1], [1, 1]], [[0, 0, 0], [1, 2, 3]])
+    >>> read_gait_npz(write_gait(tempfile.mkdtemp(), g, {})["npz"]).poses[-1].tolist()
+    [1.0, 2.0, 3.0]
+    """
     with np.load(path) as d:
         return Gait(d["t"], d["theta"], d["dtheta"], d["poses"])
 
 
-def read_gait_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """Read ``t, theta1, theta2`` columns from a CSV with a header (other columns ignored)."""
+def read_gait_csv(path: str | Path) -> tuple[NDArray, NDArray]:
+    """Read the ``t, theta1, theta2`` columns of a CSV with a header (other columns ignored).
+
+    Returns ``t`` (n,) and ``theta`` (n, 2).  Raises :class:`~gaitopt.errors.UserError` (naming
+    the file) when the file is missing, lacks a column, is not numeric, has fewer than 4 rows,
+    holds non-finite values or ``t`` does not increase strictly.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> f = os.path.join(tempfile.mkdtemp(), "g.csv")
+    >>> _ = open(f, "w").write("t,theta1,theta2\\n0,0,0\\n1,0.1,0\\n2,0.1,0.1\\n3,0,0\\n")
+    >>> t, theta = read_gait_csv(f); theta.shape
+    (4, 2)
+    """
     p = Path(path)
     if not p.is_file():
         raise UserError(f"{path}: no such file")
@@ -131,5 +168,5 @@ def read_gait_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
         i = int(bad[0]) + 2
-        raise UserError(f"{path}: column t is not strictly increasing at data row {i} (t = {t[i - 1]!r}); t must increase")
+        raise UserError(f"{path}: column t is not strictly increasing at data row {i} (t = {float(t[i - 1])!r}); t must increase")
     return t, th

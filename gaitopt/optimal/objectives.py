@@ -16,7 +16,7 @@ reduced metric ``M_r(theta)`` (kinetic energy of body + fluid at zero impulse,
   (Christoffel symbols of the first kind of ``M_r``).
 
 The formulas below are written with scalar arithmetic only, so the same code evaluates numpy
-arrays (vectorised over samples) and CasADi ``SX`` scalars inside :mod:`gaitopt.optimal.ocp`.
+arrays (vectorised over samples) and CasADi ``SX`` scalars inside :mod:`gaitopt.optimal.nlp`.
 """
 
 from __future__ import annotations

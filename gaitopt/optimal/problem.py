@@ -5,206 +5,35 @@ degree and scheme, shape bounds, closed loop or open segment), the target motion
 objective, the solver settings and the verification tolerances.  Every key is checked: an
 unknown key, a wrong type or an out-of-range value raises :class:`~gaitopt.errors.UserError`
 with one line ``FILE: KEY = VALUE: what is allowed``, which the CLI prints and turns into exit
-status 2.  The format is documented key by key in the README ("Problem files").
+status 2.  The format is documented key by key in docs/problem-files.md.
 
 Numbers may be written as TOML numbers or as short strings with ``pi``: ``"pi/4"``,
-``"-pi/2"``, ``"2*pi"``, ``"0.5pi"``.
+``"-pi/2"``, ``"2*pi"``, ``"0.5pi"`` (:func:`gaitopt.io.toml.parse_number`).  A
+``[solver.ipopt]`` table passes any IPOPT option through to the solver.
 
-The :class:`SectionReader` and :func:`swimmer_from_section` helpers are public so that other
-problem formats (``gaitopt track``) validate their ``[swimmer]`` section the same way.
+The generic reading and validation (:func:`~gaitopt.io.toml.read_toml`,
+:class:`~gaitopt.io.toml.SectionReader`) live in :mod:`gaitopt.io.toml`;
+:func:`swimmer_from_section` and :func:`parse_swimmer` are public so that other problem formats
+(``gaitopt track``) validate their ``[swimmer]`` section the same way.
 """
 
 from __future__ import annotations
 
 import math
 import re
-import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
 
-from gaitopt.errors import UserError, config_error
+from gaitopt.errors import config_error
+from gaitopt.io.toml import SectionReader, read_toml
+from gaitopt.optimal.collocation import check_ipopt_options
 from gaitopt.physics.swimmer import HYDRODYNAMICS, Swimmer
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 OBJECTIVES = ("path", "energy", "torque")
 SCHEMES = ("legendre", "radau")
 #: default shape box |theta_i| <= THETA_MAX (radians), inside the shipped tables' |theta| <= 2.9
 THETA_MAX = 2.6
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
-_PI = re.compile(r"^\s*([+-]?)\s*(\d+(?:\.\d*)?|\.\d+)?\s*\*?\s*pi\s*(?:/\s*(\d+(?:\.\d*)?))?\s*$")
-
-
-def parse_number(value: Any) -> float | None:
-    """A float from a TOML number or a ``pi`` expression string; None if it is neither.
-
-    Examples
-    --------
-    >>> parse_number("pi/4") == math.pi / 4, parse_number("-2*pi") == -2 * math.pi, parse_number(0.5)
-    (True, True, 0.5)
-    """
-    if isinstance(value, bool):
-        return None
-    if isinstance(value, (int, float)):
-        return float(value)
-    if isinstance(value, str):
-        m = _PI.match(value)
-        if m:
-            sign = -1.0 if m.group(1) == "-" else 1.0
-            factor = float(m.group(2)) if m.group(2) else 1.0
-            divisor = float(m.group(3)) if m.group(3) else 1.0
-            if divisor > 0:
-                return sign * factor * math.pi / divisor
-    return None
-
-
-class SectionReader:
-    """Typed, validated access to one TOML table; :meth:`done` rejects the keys not read.
-
-    Parameters
-    ----------
-    table
-        The parsed TOML table (a dict).
-    file
-        File name for the error messages.
-    prefix
-        Dotted section name (``"gait"``), prefixed to the keys in messages; ``""`` at top level.
-
-    Examples
-    --------
-    >>> r = SectionReader({"T": 2.0}, "p.toml", "gait")
-    >>> r.number("T", 1.0, lo=0.0, lo_open=True)
-    2.0
-    >>> r.done()
-    """
-
-    def __init__(self, table: dict, file: str, prefix: str = "") -> None:
-        if not isinstance(table, dict):
-            raise config_error(file, prefix or "<file>", table, "a TOML table ([section]) is required")
-        self.table, self.file, self.prefix = table, file, prefix
-        self._seen: set[str] = set()
-
-    def key(self, name: str) -> str:
-        return f"{self.prefix}.{name}" if self.prefix else name
-
-    def error(self, name: str, value: Any, allowed: str) -> UserError:
-        return config_error(self.file, self.key(name), value, allowed)
-
-    def has(self, name: str) -> bool:
-        return name in self.table
-
-    def raw(self, name: str, default: Any = None) -> Any:
-        self._seen.add(name)
-        return self.table.get(name, default)
-
-    def section(self, name: str, required: bool = False) -> SectionReader:
-        """The reader of a sub-table (empty when absent and not required)."""
-        self._seen.add(name)
-        if name not in self.table:
-            if required:
-                raise config_error(self.file, self.key(name), None, "this section is required")
-            return SectionReader({}, self.file, self.key(name))
-        value = self.table[name]
-        if not isinstance(value, dict):
-            raise self.error(name, value, "a TOML table ([section]) is required")
-        return SectionReader(value, self.file, self.key(name))
-
-    def number(
-        self,
-        name: str,
-        default: float | None,
-        lo: float | None = None,
-        hi: float | None = None,
-        lo_open: bool = False,
-        hi_open: bool = False,
-        required: bool = False,
-    ) -> float | None:
-        """A finite float (or ``pi`` expression) in ``[lo, hi]`` (open ends on request)."""
-        if name not in self.table:
-            if required:
-                raise self.error(name, None, "this key is required" + _range(lo, hi, lo_open, hi_open))
-            self._seen.add(name)
-            return default
-        value = self.raw(name)
-        x = parse_number(value)
-        ok = x is not None and math.isfinite(x)
-        if ok and lo is not None:
-            ok = x > lo if lo_open else x >= lo
-        if ok and hi is not None:
-            ok = x < hi if hi_open else x <= hi
-        if not ok:
-            raise self.error(name, value, "a finite number (or a string like \"pi/4\")" + _range(lo, hi, lo_open, hi_open))
-        return x
-
-    def integer(self, name: str, default: int | None, lo: int | None = None, hi: int | None = None) -> int | None:
-        if name not in self.table:
-            self._seen.add(name)
-            return default
-        value = self.raw(name)
-        ok = isinstance(value, int) and not isinstance(value, bool)
-        ok = ok and (lo is None or value >= lo) and (hi is None or value <= hi)
-        if not ok:
-            raise self.error(name, value, "an integer" + _range(lo, hi))
-        return int(value)
-
-    def boolean(self, name: str, default: bool) -> bool:
-        if name not in self.table:
-            self._seen.add(name)
-            return default
-        value = self.raw(name)
-        if not isinstance(value, bool):
-            raise self.error(name, value, "true or false is allowed")
-        return value
-
-    def choice(self, name: str, default: str, choices: tuple[str, ...]) -> str:
-        if name not in self.table:
-            self._seen.add(name)
-            return default
-        value = self.raw(name)
-        if value not in choices:
-            raise self.error(name, value, "one of " + ", ".join(f'"{c}"' for c in choices) + " is allowed")
-        return value
-
-    def string(self, name: str, default: str | None, pattern: re.Pattern | None = None, allowed: str = "") -> str | None:
-        if name not in self.table:
-            self._seen.add(name)
-            return default
-        value = self.raw(name)
-        if not isinstance(value, str) or (pattern is not None and not pattern.match(value)):
-            raise self.error(name, value, allowed or "a string is allowed")
-        return value
-
-    def pair(self, name: str, lo: float, hi: float) -> tuple[float, float] | None:
-        """An optional pair of numbers ``[a, b]`` with entries in ``[lo, hi]``."""
-        if name not in self.table:
-            self._seen.add(name)
-            return None
-        value = self.raw(name)
-        vals = [parse_number(v) for v in value] if isinstance(value, list) and len(value) == 2 else [None]
-        if any(v is None or not (lo <= v <= hi) for v in vals):
-            raise self.error(name, value, f"two numbers [theta1, theta2] in [{lo:g}, {hi:g}] are allowed")
-        return (vals[0], vals[1])
-
-    def done(self) -> None:
-        """Raise on the first key that no accessor asked for."""
-        for name in self.table:
-            if name not in self._seen:
-                known = sorted(self._seen)
-                raise self.error(name, self.table[name], "unknown key; allowed here: " + ", ".join(known))
-
-
-def _range(lo=None, hi=None, lo_open=False, hi_open=False) -> str:
-    if lo is None and hi is None:
-        return " is allowed"
-    if hi is None:
-        return f" {'>' if lo_open else '>='} {lo:g} is allowed"
-    if lo is None:
-        return f" {'<' if hi_open else '<='} {hi:g} is allowed"
-    return f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'} is allowed"
 
 
 def swimmer_from_section(reader: SectionReader) -> Swimmer:
@@ -239,20 +68,6 @@ def parse_swimmer(table: dict, file: str, section: str = "swimmer") -> Swimmer:
     'decoupled'
     """
     return swimmer_from_section(SectionReader(table, file, section))
-
-
-def read_toml(path: str | Path) -> dict:
-    """Parse a TOML file; a missing file or a syntax error is a one-line :class:`UserError`."""
-    p = Path(path)
-    if not p.is_file():
-        raise UserError(f"{path}: no such problem file")
-    try:
-        with p.open("rb") as f:
-            return tomllib.load(f)
-    except tomllib.TOMLDecodeError as err:
-        raise UserError(f"{path}: not valid TOML: {err}") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise UserError(f"{path}: cannot read: {err}") from None
 
 
 @dataclass(frozen=True)
@@ -305,7 +120,26 @@ class Target:
         return [0.0 if v is None else float(v) for v in (self.x, self.y, self.beta)]
 
     def as_dict(self) -> dict:
+        """The given components by name, e.g. ``{"beta": 0.785...}``."""
         return {k: v for k, v in zip(("x", "y", "beta"), (self.x, self.y, self.beta)) if v is not None}
+
+    def driving_component(self) -> int:
+        """Curvature component (0 u, 1 v, 2 omega) that drives the target most directly.
+
+        The first nonzero of beta, y, x; a target of all zeros counts as a rotation.
+
+        Examples
+        --------
+        >>> Target(y=1.5).driving_component(), Target(x=0.0, beta=0.3).driving_component()
+        (1, 2)
+        """
+        if self.beta is not None and self.beta != 0:
+            return 2
+        if self.y is not None and self.y != 0:
+            return 1
+        if self.x is not None and self.x != 0:
+            return 0
+        return 2
 
 
 @dataclass(frozen=True)
@@ -325,7 +159,10 @@ class SolverSettings:
     print_level: int = 5
     """IPOPT's ``print_level`` for the log file (0 to 12)."""
     verbose: bool = False
-    """Show IPOPT's raw output on the terminal (as ``--verbose``)."""
+    """Show IPOPT's raw output on the terminal (``gaitopt solve --verbose`` does the same)."""
+    ipopt: dict[str, str | int | float] = field(default_factory=dict)
+    """Any further IPOPT options (table ``[solver.ipopt]``), passed through as given and applied
+    last, e.g. ``mu_strategy = "monotone"``; an option IPOPT rejects is an error naming its key."""
 
 
 @dataclass(frozen=True)
@@ -356,14 +193,23 @@ class Problem:
     """
 
     name: str
+    """Name of the problem (default: the file's stem); names the output folder ``results/<name>``."""
     swimmer: Swimmer
+    """The body (section ``[swimmer]``; default the paper's three-link body)."""
     gait: GaitSettings = field(default_factory=GaitSettings)
+    """Parametrisation and transcription of the gait (section ``[gait]``)."""
     target: Target = field(default_factory=Target)
+    """The wanted net motion (section ``[target]``, required)."""
     objective: str = "path"
+    """``"path"`` (int |theta'|^2), ``"energy"`` (int theta'^T M_r theta') or ``"torque"`` (int |tau|^2)."""
     solver: SolverSettings = field(default_factory=SolverSettings)
+    """Multistart and IPOPT settings (section ``[solver]``, with ``[solver.ipopt]``)."""
     verify: VerifySettings = field(default_factory=VerifySettings)
+    """Tolerances of the BEM re-simulation (section ``[verify]``)."""
     description: str = ""
+    """Free text."""
     source: str = "<dict>"
+    """Where the problem came from (the file), for error messages."""
 
     @classmethod
     def from_dict(cls, d: dict, source: str = "<dict>") -> Problem:
@@ -381,6 +227,11 @@ class Problem:
         top.done()
         return cls(name, swimmer, gait, target, objective, solver, verify, description, source)
 
+    @property
+    def nlp_clearance(self) -> float:
+        """The gap the NLP imposes: the swimmer's clearance times ``1 + gait.clearance_safety``."""
+        return float(self.swimmer.clearance) * (1.0 + self.gait.clearance_safety)
+
     def as_dict(self) -> dict:
         """The resolved settings (defaults filled in), JSON-serialisable."""
         sw = self.swimmer
@@ -389,7 +240,7 @@ class Problem:
             "description": self.description,
             "source": self.source,
             "objective": self.objective,
-            "swimmer": {
+            "swimmer": {  # in problem-file keys ([swimmer]), not Swimmer.as_dict()
                 "links": sw.links,
                 "semi_major": sw.semi_major,
                 "aspect_ratio": sw.aspect_ratio,
@@ -399,7 +250,7 @@ class Problem:
             },
             "gait": asdict(self.gait),
             "target": self.target.as_dict(),
-            "solver": asdict(self.solver),
+            "solver": _solver_dict(self.solver),
             "verify": asdict(self.verify),
         }
 
@@ -450,9 +301,19 @@ def _solver(r: SectionReader) -> SolverSettings:
         max_iter=r.integer("max_iter", SolverSettings.max_iter, 1, 100000),
         print_level=r.integer("print_level", SolverSettings.print_level, 0, 12),
         verbose=r.boolean("verbose", False),
+        ipopt=r.section("ipopt").scalars(),
     )
     r.done()
+    check_ipopt_options(s.ipopt, r.file, r.key("ipopt"))
     return s
+
+
+def _solver_dict(s: SolverSettings) -> dict:
+    """The ``[solver]`` settings as a dict; the ``ipopt`` pass-through table only when it is not empty."""
+    d = asdict(s)
+    if not d["ipopt"]:
+        del d["ipopt"]
+    return d
 
 
 def _verify(r: SectionReader) -> VerifySettings:

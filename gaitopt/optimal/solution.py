@@ -1,6 +1,7 @@
-"""A solved gait: sampling, BEM verification, export, and the ``gaitopt solve`` command.
+"""A solved gait as a result: sampling, value, BEM verification and export (no transcription code).
 
-:class:`Solution` holds the collocation solution of :mod:`gaitopt.optimal.ocp`.  Its :attr:`gait`
+:class:`Solution` holds the collocation solution (a :class:`~gaitopt.optimal.trajectory.Trajectory`)
+that :mod:`gaitopt.optimal.multistart` made from an NLP result.  Its :attr:`gait`
 samples the shape path on a fine uniform grid and integrates the poses with the surrogate
 through exactly those samples (the same cubic-spline route that ``gaitopt simulate`` takes
 for ``gait.csv``).  :meth:`Solution.verify` repeats that integration with the direct BEM
@@ -8,24 +9,27 @@ connection of the swimmer (not the surrogate), compares the achieved motion with
 and checks the exact link gaps on the fine grid.  :meth:`Solution.export` writes gait.csv,
 gait.json, gait.npz, gait.mat, gait.png and ipopt.log, each atomically.
 
-Exit statuses of ``gaitopt solve``: 0 solved and verified; 1 no start converged (IPOPT's status
-explained in one line, nothing written); 2 bad input; 3 solved but the BEM re-simulation
-misses the target or the clearance (files written, marked failed in gait.json).
+``gaitopt solve`` (:mod:`gaitopt.cli.solve`) exits 3 when the verification fails.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from gaitopt.errors import UserError
-from gaitopt.optimal.ocp import SUCCESS, Trajectory, explain_status
+from gaitopt.io.atomic import write_text, write_with
+from gaitopt.io.gaitfile import Gait, write_gait
+from gaitopt.optimal.objectives import gait_costs
 from gaitopt.optimal.problem import Problem, Target
+from gaitopt.optimal.trajectory import Trajectory
+from gaitopt.physics.bem import OverlapError
+from gaitopt.physics.motion import simulate
+from gaitopt.physics.swimmer import InvalidShapeError
+from gaitopt.plotting.common import figure_png
+from gaitopt.plotting.gait import gait_figure
 
 #: integrator settings of the re-simulations through the fine samples.  The cubic spline through
 #: the samples has a knot at every sample, which an 8th-order method resolves with many tiny
@@ -42,6 +46,8 @@ class Solution:
         Optimal value of the problem's objective (NLP quadrature).
     status, success, iterations
         IPOPT's return status, whether it is a converged local minimum, and its iteration count.
+    explanation : str
+        IPOPT's status in one line (:func:`gaitopt.optimal.collocation.explain_status`).
     timings : dict
         ``build_s`` (NLP + solver), ``solve_s`` (IPOPT, best start), and for multistart
         ``all_starts_s``, ``wall_s``, ``workers``; ``verify_s`` after :meth:`verify`.
@@ -75,6 +81,9 @@ class Solution:
         nlp_vector=None,
         multipliers: dict | None = None,
         label: str = "",
+        *,
+        success: bool,
+        explanation: str,
     ) -> None:
         self.problem = problem
         self.surrogate = surrogate
@@ -82,7 +91,8 @@ class Solution:
         self.target = target
         self.objective = float(objective)
         self.status = status
-        self.success = status in SUCCESS
+        self.success = bool(success)
+        self.explanation = explanation
         self.iterations = int(iterations)
         self.constraint_violation = float(constraint_violation)
         self.timings = dict(timings)
@@ -100,17 +110,9 @@ class Solution:
         self.verified_with: dict | None = None
 
     # -- sampling -------------------------------------------------------------------------------
-    @property
-    def explanation(self) -> str:
-        """IPOPT's status in one line."""
-        return explain_status(self.status)
-
     @cached_property
     def gait(self):
         """The gait on the fine uniform grid (``problem.verify.samples`` points), poses from the surrogate."""
-        from gaitopt.io.gaitfile import Gait
-        from gaitopt.physics.motion import simulate
-
         tr = self.trajectory
         t = np.linspace(0.0, tr.T, self.problem.verify.samples)
         theta = tr.theta(t)
@@ -132,8 +134,6 @@ class Solution:
     @cached_property
     def costs(self) -> dict[str, float]:
         """All three objectives of this gait on the fine grid (:func:`gaitopt.optimal.objectives.gait_costs`)."""
-        from gaitopt.optimal.objectives import gait_costs
-
         t = self.gait.t
         return gait_costs(t, self.gait.theta, self.gait.dtheta, self.surrogate, ddtheta=self.trajectory.ddtheta(t))
 
@@ -177,14 +177,10 @@ class Solution:
         integrator
             Overrides of :data:`SIMULATION` passed to :func:`gaitopt.physics.motion.simulate`.
         """
-        from gaitopt.physics.bem import OverlapError
-        from gaitopt.physics.motion import simulate
-        from gaitopt.physics.swimmer import InvalidShapeError
-
         sw = self.problem.swimmer if swimmer is None else swimmer
         t0 = time.perf_counter()
         g = self.gait
-        gaps = np.array([min(sw.distances(th).values()) for th in g.theta])
+        gaps = sw.min_distances(g.theta)
         self.min_clearance = float(gaps.min())
         self.min_clearance_time = float(g.t[int(np.argmin(gaps))])
         self.clearance_ok = bool(self.min_clearance >= sw.clearance * (1.0 - self.problem.verify.clearance_tol))
@@ -267,14 +263,11 @@ class Solution:
         return "\n".join(lines)
 
     def figure(self):
-        """The gait figure (:func:`gaitopt.plotting.plots.gait_figure`), poses from the BEM when verified."""
-        from gaitopt.io.gaitfile import Gait
-        from gaitopt.plotting.plots import gait_figure
-
+        """The gait figure (:func:`gaitopt.plotting.gait.gait_figure`), poses from the BEM when verified."""
         g = self.gait
         poses = getattr(self, "bem_poses", None)
         shown = Gait(g.t, g.theta, g.dtheta, poses) if poses is not None else g
-        comp = {0: "u", 1: "v", 2: "omega"}[_driving_component(self.target)]
+        comp = {0: "u", 1: "v", 2: "omega"}[self.target.driving_component()]
         title = f"{self.problem.name}: {self.problem.objective} J = {self.objective:.5g}, final pose " + ", ".join(
             f"{v:.4g}" for v in shown.poses[-1]
         )
@@ -287,10 +280,6 @@ class Solution:
         Everything is computed before the first file is written, so a failure leaves no
         partial output.
         """
-        from gaitopt.io.atomic import write_text, write_with
-        from gaitopt.io.gaitfile import write_gait
-        from gaitopt.plotting.plots import figure_png
-
         info = self.info()
         png = figure_png(self.figure())
         gait = self.gait
@@ -311,68 +300,3 @@ class _Unchecked:
 
     def connection(self, theta):
         return self.swimmer.connection(theta, check=False)
-
-
-def _driving_component(target: Target) -> int:
-    from gaitopt.optimal.ocp import _component_of_interest
-
-    return _component_of_interest(target)
-
-
-# ---------------------------------------------------------------------------------------------
-# CLI
-# ---------------------------------------------------------------------------------------------
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: a positive integer is allowed")
-    return v
-
-
-def _cmd_solve(args: argparse.Namespace) -> int:
-    from gaitopt.optimal.ocp import default_surrogate, solve_problem
-    from gaitopt.optimal.problem import load_problem
-
-    problem = load_problem(args.problem)
-    out = Path(args.out) if args.out else Path("results") / problem.name
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {args.out}: not a folder")
-    t0 = time.perf_counter()
-    surrogate = default_surrogate(problem)
-    t_table = time.perf_counter() - t0
-    print(f"{problem.name}: {problem.swimmer.links}-link {problem.swimmer.hydrodynamics} table loaded ({t_table:.1f} s)")
-    sol = solve_problem(problem, surrogate, starts=args.starts, workers=args.workers, verbose=args.verbose)
-    if not sol.success:
-        print(f"gaitopt: {problem.name}: no start converged: {sol.status}: {sol.explanation}", file=sys.stderr)
-        return 1
-    sol.timings["table_s"] = t_table
-    sol.verify()
-    print(sol.summary())
-    paths = sol.export(out)
-    print(f"wrote {', '.join(p.name for p in paths.values())} to {out}/")
-    if not sol.passed:
-        print(f"gaitopt: {problem.name}: the BEM re-simulation misses the target or the clearance (see {out}/gait.json)",
-              file=sys.stderr)
-        return 3
-    return 0
-
-
-def register_cli(subparsers) -> None:
-    """Add ``gaitopt solve PROBLEM.toml [--out DIR] [--verbose] [--starts N] [--workers N]``."""
-    p = subparsers.add_parser(
-        "solve",
-        help="optimal gait of a problem file (direct collocation + IPOPT, verified with the BEM)",
-        description="Solve a gait problem (problems/*.toml), re-simulate it with the direct BEM connection and "
-        "write gait.csv/json/npz/mat/png and ipopt.log. Exit 0 ok, 1 not converged, 2 bad input, 3 verification failed.",
-    )
-    p.add_argument("problem", help="problem file (TOML), e.g. problems/rotate_pi4.toml")
-    p.add_argument("--out", help="output folder (default results/<problem name>/)")
-    p.add_argument("--verbose", action="store_true", help="show IPOPT's raw output")
-    p.add_argument("--starts", type=_positive_int, help="number of multistart loops (default: solver.starts)")
-    p.add_argument("--workers", type=_positive_int, help="worker processes (default: min(starts, CPUs))")
-    p.set_defaults(func=_cmd_solve)

@@ -1,1 +1,11 @@
-"""gaitopt.physics."""
+"""The physics of the swimmer (paper sec. 2): elliptical links in an ideal fluid, their added mass, the local connection, its curvature and the motion it produces.
+
+Modules, bottom up: :mod:`~gaitopt.physics.se2` (SE(2) and se(2), the reconstruction and the
+curvature formula), :mod:`~gaitopt.physics.geometry` (ellipses, link poses, exact distances),
+:mod:`~gaitopt.physics.bem` (spectral boundary method for the added mass and its shape
+derivatives), :mod:`~gaitopt.physics.nystrom` (an independent Nystrom check of it),
+:mod:`~gaitopt.physics.swimmer` (the :class:`~gaitopt.physics.swimmer.Swimmer`: inertia,
+connection, curvature, metric, centroid, gaps), :mod:`~gaitopt.physics.model` (the
+:class:`~gaitopt.physics.model.ConnectionModel` interface every model offers) and
+:mod:`~gaitopt.physics.motion` (forward simulation of ``s' = -s A(theta) theta'``).
+"""

@@ -1,6 +1,6 @@
 """Added mass of N rigid ellipses in an unbounded planar ideal fluid (spectral boundary method).
 
-Method (README, "The solver").  The complex potential ``w = phi + i psi`` of the flow due to
+Method (docs/physics.md, "The solver").  The complex potential ``w = phi + i psi`` of the flow due to
 any rigid motion of the bodies is written as a sum of one Laurent series per body in that
 body's Joukowski variable ``zeta_k`` (the exterior of ellipse k is the conformal image of
 ``|zeta_k| > 1``):
@@ -43,7 +43,7 @@ RATE = 2.0
 MIN_TERMS = 4
 MAX_TERMS = 600
 #: version of the BEM's numerical results: bump it whenever a change alters computed values, so
-#: that cached connection tables (gaitopt.surrogate.tables, whose key includes it) are rebuilt
+#: that cached connection tables (gaitopt.surrogate.table, whose key includes it) are rebuilt
 BEM_VERSION = 1
 
 
@@ -109,17 +109,20 @@ def _self_block(n_terms: int) -> tuple[NDArray, NDArray, NDArray]:
     return S, P, t
 
 
-def auto_terms(ellipses: Sequence[Ellipse], tol: float = DEFAULT_TOL, samples: int = 96) -> list[int]:
+def auto_terms(
+    ellipses: Sequence[Ellipse], tol: float = DEFAULT_TOL, samples: int = 96, rate: float | None = None
+) -> list[int]:
     """Number of Laurent terms per body for a relative added-mass error below ``tol``.
 
-    ``N_k = ceil(log(1/tol) / (RATE log(rho_k)))`` with ``rho_k`` the smallest ``|zeta_k|`` over
-    sampled boundary points of the other bodies.  Raises :class:`OverlapError` if a sampled
+    ``N_k = ceil(log(1/tol) / (rate log(rho_k)))`` with ``rho_k`` the smallest ``|zeta_k|`` over
+    sampled boundary points of the other bodies and ``rate`` the calibrated :data:`RATE` unless
+    given (the convergence benchmark compares rates).  Raises :class:`OverlapError` if a sampled
     point of one body lies inside another.
     """
-    return _auto_terms([_Body.from_ellipse(e) for e in ellipses], tol, samples)
+    return _auto_terms([_Body.from_ellipse(e) for e in ellipses], tol, samples, RATE if rate is None else rate)
 
 
-def _auto_terms(bodies: list[_Body], tol: float, samples: int = 96) -> list[int]:
+def _auto_terms(bodies: list[_Body], tol: float, samples: int = 96, rate: float = RATE) -> list[int]:
     if len(bodies) == 1:
         return [MIN_TERMS]
     t = 2.0 * np.pi * np.arange(samples) / samples
@@ -137,8 +140,8 @@ def _auto_terms(bodies: list[_Body], tol: float, samples: int = 96) -> list[int]
         # Calibrated against the independent Nystrom solution (results/bem_convergence.md, made
         # by benchmarks/bem_convergence.py): RATE = 2.5 gave errors up to 3.1x tol at the default
         # tol and 7.3x at 1e-12 (two links far apart: few terms, error prefactor > 1); RATE = 2.0
-        # stays below 0.2x tol for tol 1e-6..1e-12 (also tests/test_bem.py).
-        n = int(np.ceil(np.log(1.0 / tol) / (RATE * np.log(rho))))
+        # stays below 0.2x tol for tol 1e-6..1e-12 (also tests/physics/test_bem.py).
+        n = int(np.ceil(np.log(1.0 / tol) / (rate * np.log(rho))))
         out.append(int(np.clip(n, MIN_TERMS, MAX_TERMS)))
     return out
 

@@ -1,6 +1,6 @@
 """Body geometry: rigid elliptical links, the swimmer's link poses as functions of shape, distances.
 
-Conventions (README, "The body"): link 3 is the middle link and carries the body frame
+Conventions (docs/theory.md, "The body"): link 3 is the middle link and carries the body frame
 (origin at its centroid, x along its major axis).  Link 1 hinges at ``H1 = (+l, 0)``, link 2
 at ``H2 = (-l, 0)``, with ``l = a + hinge_gap``.  Shape angles are measured clockwise:
 

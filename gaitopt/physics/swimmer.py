@@ -192,6 +192,18 @@ class Swimmer:
         """Smallest gap between any two links (negative when they overlap) at one shape."""
         return min(self.distances(theta).values())
 
+    def min_distances(self, theta: ArrayLike) -> NDArray:
+        """:meth:`min_distance` at each of the shapes ``(..., 2)``, shape ``(...)``.
+
+        Examples
+        --------
+        >>> Swimmer(hydrodynamics="decoupled").min_distances(np.zeros((4, 2))).shape
+        (4,)
+        """
+        th = np.asarray(theta, dtype=float)
+        d = [self.min_distance(x) for x in th.reshape(-1, 2)]
+        return np.array(d, dtype=float).reshape(th.shape[:-1])
+
     def min_gap(self, theta: ArrayLike) -> tuple[float, NDArray]:
         """Closest approach of any two links (exact ellipse distances) over shapes ``(n, 2)``,
         and the shape where it occurs.
@@ -204,7 +216,7 @@ class Swimmer:
         ([1.0, -1.0], True)
         """
         th = np.asarray(theta, dtype=float).reshape(-1, 2)
-        d = np.array([self.min_distance(x) for x in th])
+        d = self.min_distances(th)
         k = int(np.argmin(d))
         return float(d[k]), th[k].copy()
 
@@ -273,8 +285,10 @@ class Swimmer:
         B = np.vstack([se2.adjoint(se2.inverse(p)) for p in poses])
         return B, link_velocity_jacobian(self.l, self.links)
 
-    def _connection_from_inertia(self, theta: NDArray, I: NDArray) -> NDArray:
-        B, Z = self._B_Z(theta)
+    def connection_from_inertia(self, theta: ArrayLike, I: NDArray) -> NDArray:
+        """``A = I_loc^-1 B^T I Z`` (eqs. 2.8, 2.9) from a total inertia ``I`` of eq. (2.5) at ``theta``
+        (e.g. from another added-mass method, for comparisons)."""
+        B, Z = self._B_Z(np.asarray(theta, dtype=float))
         Iloc = B.T @ I @ B
         return np.linalg.solve(Iloc, B.T @ I @ Z)
 
@@ -286,7 +300,7 @@ class Swimmer:
         th = np.asarray(theta, dtype=float)
         if th.ndim > 1:
             return np.stack([self.connection(t, check) for t in th.reshape(-1, 2)]).reshape(th.shape[:-1] + (3, 2))
-        return self._connection_from_inertia(th, self.total_inertia(th, check))
+        return self.connection_from_inertia(th, self.total_inertia(th, check))
 
     def locked_inertia(self, theta: ArrayLike, check: bool = True) -> NDArray:
         """Locked inertia ``I_loc = B^T I B`` (eq. 2.8)."""

@@ -13,29 +13,39 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.ticker import FuncFormatter, NullFormatter
+from numpy.typing import NDArray
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
-from matplotlib.patches import Ellipse as EllipsePatch  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
-
-from gaitopt.io.atomic import atomic_path  # noqa: E402
+from gaitopt.io.atomic import atomic_path
+from gaitopt.plotting.body import draw_swimmer, link_centres, plane_limits
+from gaitopt.plotting.common import DPI, blank_figure, save_figure
 
 #: line colours per method
 COLORS = {"adiabatic": "tab:blue", "optimal": "tab:red", "desired": "black"}
 
 
-def _centroid(swimmer, theta: NDArray, poses: NDArray) -> NDArray:
-    from gaitopt.tracking.track import body_centroid
-
-    return body_centroid(swimmer, theta, poses)
-
-
 def _link_geometry(swimmer, theta: NDArray, pose: NDArray) -> list[tuple[tuple[float, float], float]]:
     return [(e.center, np.degrees(e.angle)) for e in swimmer.ellipses(theta, pose)]
+
+
+def _shape_inset(ax, theta: NDArray):
+    """Inset of ``ax``: the shape loop in grey; returns the (empty) lines of the recent trace and the current point."""
+    ins = ax.inset_axes([0.02, 0.62, 0.34, 0.34])
+    ins.plot(theta[:, 0], theta[:, 1], color="0.8", lw=0.6)
+    (loop,) = ins.plot([], [], color="tab:red", lw=1.0)
+    (dot,) = ins.plot([], [], "o", color="tab:red", ms=3)
+    m = max(0.5, float(np.max(np.abs(theta))) * 1.1)
+    ins.set_xlim(-m, m)
+    ins.set_ylim(-m, m)
+    ins.set_aspect("equal")
+    ins.tick_params(labelsize=5, length=2)
+    ins.set_xlabel(r"$\theta_1$", fontsize=6, labelpad=0)
+    ins.set_ylabel(r"$\theta_2$", fontsize=6, labelpad=0)
+    ins.axhline(0, color="0.9", lw=0.5)
+    ins.axvline(0, color="0.9", lw=0.5)
+    return loop, dot
 
 
 def animate_tracking(
@@ -70,49 +80,24 @@ def animate_tracking(
     file = Path(file)
     t, theta, poses = (np.asarray(v, dtype=float) for v in (t, theta, poses))
     idx = np.unique(np.linspace(0, t.size - 1, max(2, int(frames))).round().astype(int))
-    cen = _centroid(swimmer, theta, poses)
-    fig, ax = plt.subplots(figsize=figsize)
+    cen = swimmer.centroid(theta, poses)
+    fig = blank_figure(figsize)
+    ax = fig.subplots()
     pts = [cen]
     if path is not None:
         des = path.position(np.linspace(0.0, path.duration, 1500))
         ax.plot(des[:, 0], des[:, 1], color=COLORS["desired"], lw=1.2, label="desired")
         pts.append(des)
     # the frame must hold every link at every drawn time
-    ends = []
-    for k in idx:
-        for e in swimmer.ellipses(theta[k], poses[k]):
-            ends.append(e.center)
-    allp = np.vstack([*pts, np.array(ends)])
-    pad = swimmer.a * 1.2
-    lo, hi = allp.min(axis=0) - pad, allp.max(axis=0) + pad
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    ends = link_centres(swimmer, [(theta[k], poses[k]) for k in idx])
+    plane_limits(ax, np.vstack([*pts, ends]), swimmer.a * 1.2)
     if title:
         ax.set_title(title, fontsize=10)
     (trail,) = ax.plot([], [], color="tab:blue", lw=1.0, label="centroid")
-    patches = []
-    for _ in range(swimmer.links):
-        p = EllipsePatch((0, 0), 2 * swimmer.a, 2 * swimmer.b, angle=0.0, fc="tab:orange", ec="k", lw=0.6, alpha=0.9)
-        ax.add_patch(p)
-        patches.append(p)
+    patches = draw_swimmer(ax, swimmer, theta[idx[0]], poses[idx[0]], facecolor="tab:orange", edgecolor="k", lw=0.6,
+                           alpha=0.9)
     ax.legend(loc="lower right", fontsize=7)
-    # inset: the shape-space point tracing its loop
-    ins = ax.inset_axes([0.02, 0.62, 0.34, 0.34])
-    ins.plot(theta[:, 0], theta[:, 1], color="0.8", lw=0.6)
-    (loop,) = ins.plot([], [], color="tab:red", lw=1.0)
-    (dot,) = ins.plot([], [], "o", color="tab:red", ms=3)
-    m = max(0.5, float(np.max(np.abs(theta))) * 1.1)
-    ins.set_xlim(-m, m)
-    ins.set_ylim(-m, m)
-    ins.set_aspect("equal")
-    ins.tick_params(labelsize=5, length=2)
-    ins.set_xlabel(r"$\theta_1$", fontsize=6, labelpad=0)
-    ins.set_ylabel(r"$\theta_2$", fontsize=6, labelpad=0)
-    ins.axhline(0, color="0.9", lw=0.5)
-    ins.axvline(0, color="0.9", lw=0.5)
+    loop, dot = _shape_inset(ax, theta)
     clock = ax.text(0.98, 0.97, "", transform=ax.transAxes, ha="right", va="top", fontsize=7)
     span = max(1, idx[1] - idx[0]) if idx.size > 1 else 1
     tail = max(2 * span, t.size // 20)
@@ -132,14 +117,7 @@ def animate_tracking(
     anim = FuncAnimation(fig, draw, frames=idx.size, blit=False)
     with atomic_path(file) as tmp:
         anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
-    plt.close(fig)
     return file
-
-
-def _savefig(fig, file: str | Path, dpi: int = 110) -> None:
-    with atomic_path(file) as tmp:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
 
 
 def figure_tracking(file: str | Path, problem, out: dict) -> None:
@@ -147,7 +125,8 @@ def figure_tracking(file: str | Path, problem, out: dict) -> None:
     adiabatic offset ``B(t)`` with the path's curvature against the family's range."""
     sw, path = problem.swimmer, problem.path
     res = out["results"]
-    fig, axs = plt.subplots(2, 2, figsize=(11, 8.2), gridspec_kw={"width_ratios": [1.6, 1]})
+    fig = blank_figure((11, 8.2))
+    axs = fig.subplots(2, 2, gridspec_kw={"width_ratios": [1.6, 1]})
     ax = axs[0, 0]
     dense = path.position(np.linspace(0.0, path.duration, 2000))
     ax.plot(dense[:, 0], dense[:, 1], color="k", lw=1.5, label="desired")
@@ -158,9 +137,8 @@ def figure_tracking(file: str | Path, problem, out: dict) -> None:
         # swimmer outlines every few cycles
         n_snap = 6
         for k in np.linspace(0, r.t.size - 1, n_snap).round().astype(int):
-            for e in sw.ellipses(r.theta[k], r.poses[k]):
-                ax.add_patch(EllipsePatch(e.center, 2 * e.a, 2 * e.b, angle=np.degrees(e.angle), fc="none",
-                                          ec=COLORS.get(name, "0.5"), lw=0.5, alpha=0.6))
+            draw_swimmer(ax, sw, r.theta[k], r.poses[k], facecolor="none", edgecolor=COLORS.get(name, "0.5"), lw=0.5,
+                         alpha=0.6)
     ax.plot(*dense[0], "ko", ms=4)
     ax.set_aspect("equal")
     ax.set_title(f"{problem.name}: desired and actual (direct BEM) centroid paths", fontsize=10)
@@ -202,12 +180,13 @@ def figure_tracking(file: str | Path, problem, out: dict) -> None:
     ax.legend(fontsize=8, loc="upper left")
     ax.set_title("curvature and offset (eq. 5.4)", fontsize=10)
     fig.tight_layout()
-    _savefig(fig, file)
+    save_figure(fig, file, dpi=DPI, bbox_inches="tight")
 
 
 def figure_fit(file: str | Path, fit) -> None:
     """The family's per-period curvature and displacement against the offset, with the fits (eq. 5.2)."""
-    fig, axs = plt.subplots(1, 3, figsize=(12, 3.6))
+    fig = blank_figure((12, 3.6))
+    axs = fig.subplots(1, 3)
     B = fit.offsets
     u = fit.usable
     Bd = np.linspace(*fit.B_range, 400)
@@ -235,14 +214,15 @@ def figure_fit(file: str | Path, fit) -> None:
     ax.set_ylabel("B")
     ax.set_title("inverse", fontsize=10)
     fig.tight_layout()
-    _savefig(fig, file)
+    save_figure(fig, file, dpi=DPI, bbox_inches="tight")
 
 
 def figure_limits(file: str | Path, rows: list[dict], title: str = "") -> None:
     """Adiabatic tracking error against ``delta / R_min`` (displacement per period over the
     path's smallest radius of curvature), from a sweep of path scales."""
     x = np.array([r["delta_over_radius"] for r in rows])
-    fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig = blank_figure((10, 3.8))
+    axs = fig.subplots(1, 2)
     for key, lab in (("max_error", "max distance"), ("rms_error", "RMS distance")):
         axs[0].loglog(x, [r[key] / r["min_radius"] for r in rows], "o-", label=lab)
     axs[0].set_xlabel(r"$\bar\delta / R_{\min}$")
@@ -255,12 +235,10 @@ def figure_limits(file: str | Path, rows: list[dict], title: str = "") -> None:
     axs[1].set_ylabel("rad")
     axs[1].legend(fontsize=8)
     axs[1].grid(True, which="both", alpha=0.3)
-    from matplotlib.ticker import FuncFormatter, NullFormatter
-
     for ax in axs:
         ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
         ax.xaxis.set_minor_formatter(NullFormatter())
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    _savefig(fig, file)
+    save_figure(fig, file, dpi=DPI, bbox_inches="tight")

@@ -2,7 +2,7 @@
 
 The minimum distance over all link pairs has kinks where the closest pair changes, and it falls
 steeply near contact, so a spline of it on the connection grid is poor.  Instead each
-constrained pair gets its own smooth spline of its exact signed distance (README, "Tables"):
+constrained pair gets its own smooth spline of its exact signed distance (docs/tables-and-surrogate.md):
 
 * three links: pair (1, 3) depends on ``theta1`` only and pair (2, 3) on ``theta2`` only (1-D
   cubic splines, because link 3 carries the body frame); pair (1, 2) depends on both (bicubic);
@@ -238,7 +238,7 @@ def pair_distances(swimmer, theta: ArrayLike, pair: tuple[int, int], return_radi
     """Exact signed distance of links ``pair = (i, j)`` (1-based) at many shapes.
 
     ``theta`` has shape (..., 2); the result has shape (...).  Agrees with
-    ``swimmer.distances(theta)[pair]`` (tests/test_clearance.py).  With ``return_radius``, also
+    ``swimmer.distances(theta)[pair]`` (tests/surrogate/test_distances.py).  With ``return_radius``, also
     the radii of curvature of both boundaries at the closest points (NaN where the links
     overlap), the length scales on which the gap changes shape near contact.
 
@@ -265,6 +265,20 @@ def pair_distances(swimmer, theta: ArrayLike, pair: tuple[int, int], return_radi
         shape = th.shape[:-1]
         return d.reshape(shape), radius_of_curvature(a, b, t).reshape(shape), radius_of_curvature(a, b, s).reshape(shape)
     return d.reshape(th.shape[:-1])
+
+
+def min_distance(swimmer, theta: ArrayLike) -> NDArray:
+    """Smallest exact signed pair distance at shapes ``(..., 2)``, vectorised (:func:`pair_distances`).
+
+    Examples
+    --------
+    >>> from gaitopt import Swimmer
+    >>> sw = Swimmer()
+    >>> bool(abs(min_distance(sw, [0.3, -0.2]) - sw.min_distance([0.3, -0.2])) < 1e-9)
+    True
+    """
+    th = np.asarray(theta, dtype=float)
+    return np.min(np.stack([pair_distances(swimmer, th, p) for p in swimmer.link_pairs()]), axis=0)
 
 
 # ---------------------------------------------------------------------------------------------

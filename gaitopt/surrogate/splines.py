@@ -2,11 +2,11 @@
 
 Both faces evaluate the *same* tensor-product B-spline: the coefficients are computed once by
 scipy (FITPACK interpolation, ``s = 0``) and handed to ``casadi.Function.bspline`` with the same
-knots, so the two agree to rounding (tests/test_surrogate.py).  CasADi's spline is zero outside
+knots, so the two agree to rounding (tests/surrogate/test_splines.py).  CasADi's spline is zero outside
 its knots, which is why tables cover the optimiser's box with a margin.  CasADi's B-spline node
 evaluates in ``MX`` graphs only (it has no ``SX`` expansion): call the Functions on ``MX``
 symbols, e.g. map them over all collocation points and feed their values to an ``SX`` function
-(gaitopt/ocp.py does this); first and second derivatives are exact (B-spline derivatives).
+(gaitopt/optimal/nlp.py does this); first and second derivatives are exact (B-spline derivatives).
 
 Refinement patches.  Where links 1 and 2 approach tip to tip (C-shapes, ``|theta2 - theta1|``
 near 4.2 for the paper's body) the connection changes on a scale of a few hundredths of a
@@ -31,6 +31,34 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import RectBivariateSpline
+
+
+def metric_pack(M: ArrayLike) -> NDArray:
+    """The three independent entries ``(M11, M21, M22)`` of symmetric 2x2 matrices ``(..., 2, 2)``.
+
+    Examples
+    --------
+    >>> metric_pack([[1.0, 2.0], [2.0, 3.0]]).tolist()
+    [1.0, 2.0, 3.0]
+    """
+    M = np.asarray(M, dtype=float)
+    return np.stack([M[..., 0, 0], M[..., 1, 0], M[..., 1, 1]], axis=-1)
+
+
+def metric_unpack(v: ArrayLike) -> NDArray:
+    """Symmetric 2x2 matrices ``(..., 2, 2)`` from their entries ``(M11, M21, M22)`` (inverse of :func:`metric_pack`).
+
+    Examples
+    --------
+    >>> metric_unpack([1.0, 2.0, 3.0]).tolist()
+    [[1.0, 2.0], [2.0, 3.0]]
+    """
+    v = np.asarray(v, dtype=float)
+    out = np.empty(v.shape[:-1] + (2, 2))
+    out[..., 0, 0] = v[..., 0]
+    out[..., 1, 0] = out[..., 0, 1] = v[..., 1]
+    out[..., 1, 1] = v[..., 2]
+    return out
 
 
 @dataclass
@@ -273,7 +301,7 @@ class Surrogate:
             return (
                 np.stack([A[:, :, i, j] for i, j in _A_INDEX], axis=-1),
                 gamma,
-                np.stack([metric[:, :, 0, 0], metric[:, :, 1, 0], metric[:, :, 1, 1]], axis=-1),
+                metric_pack(metric),
             )
 
         base = fields(A, gamma, metric)
@@ -313,18 +341,10 @@ class Surrogate:
 
     def metric(self, theta: ArrayLike) -> NDArray:
         """Reduced metric ``M_r(theta)``, shape (..., 2, 2)."""
-        return self._metric_from(self._M(theta))
+        return metric_unpack(self._M(theta))
 
     def metric_derivative(self, theta: ArrayLike, wrt: int) -> NDArray:
-        return self._metric_from(self._M(theta, dx=int(wrt == 0), dy=int(wrt == 1)))
-
-    @staticmethod
-    def _metric_from(v: NDArray) -> NDArray:
-        out = np.empty(v.shape[:-1] + (2, 2))
-        out[..., 0, 0] = v[..., 0]
-        out[..., 1, 0] = out[..., 0, 1] = v[..., 1]
-        out[..., 1, 1] = v[..., 2]
-        return out
+        return metric_unpack(self._M(theta, dx=int(wrt == 0), dy=int(wrt == 1)))
 
     def distances(self, theta: ArrayLike) -> NDArray:
         """Smooth signed distance of each constrained link pair, shape (..., npairs)."""

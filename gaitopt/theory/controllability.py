@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gaitopt.physics import se2
-from gaitopt.theory.magnus import magnus_coefficients
+from gaitopt.theory.magnus import covariant_derivative, magnus_coefficients
 
 #: a column smaller than this (after scaling) counts as zero
 _TINY = 1e-12
@@ -97,8 +97,7 @@ def bracket_elements(model, theta: ArrayLike, source: str = "curvature", h: floa
             A = np.stack([c.A for c in cs])
             g = np.stack([c.gamma for c in cs])
             dg = np.stack([c.dgamma for c in cs])
-        D = dg - se2.bracket(np.swapaxes(A, -1, -2), g[..., None, :])
-        return A, g, D
+        return A, g, covariant_derivative(A, g, dg)
 
     A, g, D = first(flat)
     DD = np.zeros(flat.shape[:1] + (2, 2, 3))

@@ -34,7 +34,7 @@ Theorem 3.1 (``beta = -iint gamma_omega``) expanded to this order; the ``[A_k, g
 the start-point dependence of the translation (paper Fig. 6): moving the start conjugates the
 holonomy.  Compared with the paper's (4.7), read with ``F_12 = gamma`` and Chen-ordered
 integrals, our ``Omega_2`` and ``F_ij,k`` term agree and the ``[A_i, F_jk]`` term has the
-opposite sign; tests/test_magnus.py checks numerically that our sign gives the ``eps^4``
+opposite sign; tests/theory/test_magnus.py checks numerically that our sign gives the ``eps^4``
 error and the paper's sign does not.
 """
 
@@ -202,8 +202,36 @@ class MagnusCoefficients:
         return dF
 
     def covariant_derivative(self) -> NDArray:
-        """``D_k gamma = d_k gamma - [A_k, gamma]``, shape (2, 3) (see :mod:`gaitopt.theory.controllability`)."""
-        return self.dgamma - se2.bracket(self.A.T, self.gamma)
+        """``D_k gamma = d_k gamma - [A_k, gamma]``, shape (2, 3) (:func:`covariant_derivative`)."""
+        return covariant_derivative(self.A, self.gamma, self.dgamma)
+
+
+def covariant_derivative(A: ArrayLike, gamma: ArrayLike, dgamma: ArrayLike) -> NDArray:
+    """``D_k gamma = d gamma / d theta_k - [A_k, gamma]``, vectorised (see :mod:`gaitopt.theory.controllability`).
+
+    Parameters
+    ----------
+    A
+        Connection (..., 3, 2), columns ``A_1, A_2``.
+    gamma
+        Curvature (..., 3).
+    dgamma
+        ``dgamma[..., k, :] = d gamma / d theta_k``, shape (..., 2, 3).
+
+    Returns
+    -------
+    ndarray
+        (..., 2, 3), row ``k`` is ``D_k gamma``.
+
+    Examples
+    --------
+    >>> A = np.zeros((3, 2)); A[2, 0] = 1.0   # A_1 = (0, 0, 1): a rotation
+    >>> covariant_derivative(A, [1.0, 0.0, 0.0], np.zeros((2, 3)))[0].tolist()   # -[A_1, gamma]
+    [0.0, -1.0, 0.0]
+    """
+    A = np.asarray(A, dtype=float)
+    g = np.asarray(gamma, dtype=float)
+    return np.asarray(dgamma, dtype=float) - se2.bracket(np.swapaxes(A, -1, -2), g[..., None, :])
 
 
 def _central(f: Callable[[NDArray], NDArray], x: NDArray, k: int, h: float) -> NDArray:
@@ -228,7 +256,7 @@ def curvature_from_connection(model, theta: ArrayLike) -> tuple[NDArray, NDArray
     else:
         d1 = _central(model.connection, th, 0, _H_A)
         d2 = _central(model.connection, th, 1, _H_A)
-    return A, d1[:, 1] - d2[:, 0] - se2.bracket(A[:, 0], A[:, 1])
+    return A, se2.curvature(A, d1, d2)  # eq. (4.2)
 
 
 def magnus_coefficients(model, base: ArrayLike, source: str = "connection") -> MagnusCoefficients:
@@ -392,146 +420,3 @@ def net_twist(poses: ArrayLike) -> NDArray:
     """``log(s(0)^-1 s(T))`` of a simulated pose history (n, 3): what :func:`predict_small_loop` predicts."""
     p = np.asarray(poses, dtype=float)
     return se2.log(se2.compose(se2.inverse(p[0]), p[-1]))
-
-
-# ---------------------------------------------------------------------------------------------
-# convergence study: prediction error against simulation as the loop shrinks
-# ---------------------------------------------------------------------------------------------
-
-
-def circle(center: ArrayLike, radius: float, phase: float = 0.0, clockwise: bool = False):
-    """Loop ``theta(t)``, ``t`` in [0, 1]: circle of ``radius`` about ``center`` from angle ``phase``.
-
-    Returns a :class:`~gaitopt.physics.motion.ShapePath` (exact rate), usable by
-    :func:`predict_small_loop` and :func:`gaitopt.physics.motion.simulate`.
-    """
-    from gaitopt.physics.motion import ShapePath
-
-    c = np.asarray(center, dtype=float)
-    w = (-1.0 if clockwise else 1.0) * 2 * np.pi
-
-    def th(t):
-        ang = phase + w * np.asarray(t, dtype=float)
-        return np.stack([c[0] + radius * np.cos(ang), c[1] + radius * np.sin(ang)], axis=-1)
-
-    def dth(t):
-        ang = phase + w * np.asarray(t, dtype=float)
-        return np.stack([-w * radius * np.sin(ang), w * radius * np.cos(ang)], axis=-1)
-
-    return ShapePath(th, dth)
-
-
-def lissajous21(center: ArrayLike, radius: float):
-    """2:1 Lissajous figure eight ``center + radius (sin 4 pi t, sin 2 pi t)``, ``t`` in [0, 1].
-
-    Its two lobes are traversed in opposite senses, so the net enclosed area is zero and the
-    second-order term vanishes; the net motion is third order (paper sec. 4.5).
-    """
-    from gaitopt.physics.motion import ShapePath
-
-    c = np.asarray(center, dtype=float)
-    w = 2 * np.pi
-
-    def th(t):
-        t = np.asarray(t, dtype=float)
-        return np.stack([c[0] + radius * np.sin(2 * w * t), c[1] + radius * np.sin(w * t)], axis=-1)
-
-    def dth(t):
-        t = np.asarray(t, dtype=float)
-        return np.stack([2 * w * radius * np.cos(2 * w * t), w * radius * np.cos(w * t)], axis=-1)
-
-    return ShapePath(th, dth)
-
-
-def simulate_loop(model, path, rtol: float = 1e-11, atol: float = 1e-13) -> NDArray:
-    """Simulate a loop given as a :class:`~gaitopt.physics.motion.ShapePath` on ``t`` in [0, 1] with
-    ``model``; returns :func:`net_twist` of the result."""
-    from gaitopt.physics.motion import simulate
-
-    poses = simulate(model, np.array([0.0, 1.0]), path, rtol=rtol, atol=atol)
-    return net_twist(poses)
-
-
-@dataclass
-class ConvergenceStudy:
-    """Errors of the 2nd- and 3rd-order predictions against simulation, per base shape and radius.
-
-    ``err2[b, e]``, ``err3[b, e]``: error norm ``|d(u, v)| / length + |d omega|`` for base ``b``
-    and radius ``eps[e]``; ``net[b, e]`` the same norm of the simulated motion itself.
-    """
-
-    bases: NDArray
-    eps: NDArray
-    err2: NDArray
-    err3: NDArray
-    net: NDArray
-    length: float
-    kind: str
-    base_at: str = "center"
-
-    def slopes(self) -> tuple[NDArray, NDArray]:
-        """Least-squares log-log slopes of ``err2`` and ``err3`` against ``eps``, per base."""
-        le = np.log(self.eps)
-        s2 = np.array([np.polyfit(le, np.log(e), 1)[0] for e in self.err2])
-        s3 = np.array([np.polyfit(le, np.log(e), 1)[0] for e in self.err3])
-        return s2, s3
-
-    def rows(self) -> list[dict]:
-        out = []
-        for b, base in enumerate(self.bases):
-            for e, eps in enumerate(self.eps):
-                out.append(
-                    {
-                        "loop": self.kind,
-                        "base_at": self.base_at,
-                        "theta1": float(base[0]),
-                        "theta2": float(base[1]),
-                        "eps": float(eps),
-                        "net_motion": float(self.net[b, e]),
-                        "error_order2": float(self.err2[b, e]),
-                        "error_order3": float(self.err3[b, e]),
-                    }
-                )
-        return out
-
-
-def twist_norm(xi: ArrayLike, length: float) -> float:
-    """``|(u, v)| / length + |omega|``: a size of a twist in radians."""
-    x = np.asarray(xi, dtype=float)
-    return float(np.hypot(x[0], x[1]) / length + abs(x[2]))
-
-
-def convergence_study(
-    model,
-    bases: ArrayLike,
-    eps: ArrayLike,
-    length: float,
-    kind: str = "circle",
-    base_at: str = "center",
-    samples: int = DEFAULT_SAMPLES,
-    progress: Callable[[], None] | None = None,
-) -> ConvergenceStudy:
-    """Simulate small loops of size ``eps`` about each base and compare with the predictions.
-
-    ``kind`` is ``"circle"`` (counter-clockwise, starting at angle 0.3 rad) or ``"lissajous"``
-    (2:1 figure eight, :func:`lissajous21`).  ``base_at="center"`` expands about the loop's
-    centre, ``"start"`` about its first point (the paper's choice).  The same ``model`` is used
-    for the prediction and the simulation, so the errors are those of the truncated expansion.
-    """
-    bases = np.atleast_2d(np.asarray(bases, dtype=float))
-    eps = np.asarray(eps, dtype=float)
-    err2 = np.zeros((len(bases), eps.size))
-    err3 = np.zeros_like(err2)
-    net = np.zeros_like(err2)
-    for b, c in enumerate(bases):
-        for e, r in enumerate(eps):
-            curve = circle(c, r, phase=0.3) if kind == "circle" else lissajous21(c, r)
-            sim = simulate_loop(model, curve)
-            base = c if base_at == "center" else None
-            pred = predict_small_loop(model, curve, base=base, order=3, samples=samples)
-            err2[b, e] = twist_norm(sim - pred.terms[2], length)
-            err3[b, e] = twist_norm(sim - pred.xi, length)
-            net[b, e] = twist_norm(sim, length)
-            if progress is not None:
-                progress()
-    return ConvergenceStudy(bases, eps, err2, err3, net, float(length), kind, base_at)

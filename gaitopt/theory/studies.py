@@ -1,4 +1,4 @@
-"""Geometry studies of the curvature (paper sec. 4.2-4.4, Figs. 8 and 14) and directly sampled maps.
+"""Geometry studies of the curvature (paper sec. 4.2-4.4, Figs. 8 and 14).
 
 * :func:`diagonal_curvature` -- ``gamma_omega`` along the C-shape line ``theta1 = -theta2``
   against the distance ``r`` from the origin, ``theta = (-r, r) / sqrt 2`` (the quadrant of
@@ -6,9 +6,6 @@
 * :func:`gap_study` (Fig. 8a: hinge gap varied at aspect ratio 10), :func:`aspect_study`
   (Fig. 8b: aspect ratio varied at fixed gap and overall length ``6a + 4c``, i.e. fixed ``a``),
   :func:`link_study` (Fig. 14: three-link vs two-link).
-* :func:`sample_maps` -- connection, curvature and metric of a swimmer sampled on a grid (a
-  small stand-in for :mod:`gaitopt.surrogate.tables` used by ``gaitopt reproduce --quick``), with a
-  :meth:`SampledMaps.surrogate`.
 """
 
 from __future__ import annotations
@@ -19,8 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gaitopt.physics.swimmer import InvalidShapeError, Swimmer
-from gaitopt.surrogate.splines import Surrogate
+from gaitopt.physics.swimmer import Swimmer
 
 SQRT2 = float(np.sqrt(2.0))
 
@@ -194,90 +190,3 @@ def link_study(
     r = np.linspace(0.0, 3.2, 33) if r is None else r
     sws = [Swimmer(links=3, hydrodynamics=hydrodynamics), Swimmer(links=2, hydrodynamics=hydrodynamics)]
     return _study("links", "links", [3, 2], sws, r, progress)
-
-
-# ---------------------------------------------------------------------------------------------
-# directly sampled maps
-# ---------------------------------------------------------------------------------------------
-
-
-@dataclass
-class SampledMaps:
-    """Connection ``A`` (n1, n2, 3, 2), curvature ``gamma`` (n1, n2, 3), metric (n1, n2, 2, 2),
-    pair distances (n1, n2, npairs) and admissibility ``valid`` (n1, n2) of a swimmer on the
-    grid ``theta1 x theta2`` (the attributes a :mod:`gaitopt.surrogate.tables` table has).
-
-    Shapes where the links come closer than half the clearance are ``NaN`` in ``A``,
-    ``gamma`` and ``metric``; :meth:`surrogate` fills them from the nearest computed sample.
-    """
-
-    swimmer: Swimmer
-    theta1: NDArray
-    theta2: NDArray
-    A: NDArray
-    gamma: NDArray
-    metric: NDArray
-    distance: NDArray
-    valid: NDArray
-    source: str = "sampled"
-
-    def surrogate(self) -> Surrogate:
-        """Bicubic :class:`~gaitopt.surrogate.splines.Surrogate` with spline pair distances."""
-        from scipy.ndimage import distance_transform_edt
-
-        from gaitopt.surrogate.splines import GridSpline
-
-        done = np.isfinite(self.gamma[..., 0])
-        if not done.any():
-            raise ValueError("no computed shape on the grid")
-        _, (ii, jj) = distance_transform_edt(~done, return_indices=True)
-        ds = GridSpline(self.theta1, self.theta2, self.distance)
-        return Surrogate(
-            self.theta1,
-            self.theta2,
-            self.A[ii, jj],
-            self.gamma[ii, jj],
-            self.metric[ii, jj],
-            distance=ds,
-            clearance=self.swimmer.clearance,
-        )
-
-
-def sample_maps(
-    swimmer: Swimmer,
-    theta1: ArrayLike,
-    theta2: ArrayLike | None = None,
-    progress: Callable[[], None] | None = None,
-) -> SampledMaps:
-    """Sample ``A``, ``gamma``, ``M_r`` and the link distances of ``swimmer`` (direct BEM) on a grid.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from gaitopt import Swimmer
-    >>> m = sample_maps(Swimmer(hydrodynamics="decoupled"), np.linspace(-1, 1, 4))
-    >>> m.gamma.shape, bool(m.valid.all())
-    ((4, 4, 3), True)
-    """
-    t1 = np.asarray(theta1, dtype=float)
-    t2 = t1 if theta2 is None else np.asarray(theta2, dtype=float)
-    n1, n2 = t1.size, t2.size
-    A = np.full((n1, n2, 3, 2), np.nan)
-    G = np.full((n1, n2, 3), np.nan)
-    M = np.full((n1, n2, 2, 2), np.nan)
-    D = np.zeros((n1, n2, len(swimmer.link_pairs())))
-    for i in range(n1):
-        for j in range(n2):
-            th = np.array([t1[i], t2[j]])
-            D[i, j] = list(swimmer.distances(th).values())
-            if D[i, j].min() >= 0.5 * swimmer.clearance:
-                try:
-                    A[i, j] = swimmer.connection(th, check=False)
-                    G[i, j] = swimmer.curvature(th, check=False)
-                    M[i, j] = swimmer.metric(th, check=False)
-                except InvalidShapeError:
-                    A[i, j], G[i, j], M[i, j] = np.nan, np.nan, np.nan
-            if progress is not None:
-                progress()
-    valid = D.min(axis=-1) >= swimmer.clearance
-    return SampledMaps(swimmer, t1, t2, A, G, M, D, valid)

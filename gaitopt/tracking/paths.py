@@ -30,6 +30,7 @@ from scipy.interpolate import BSpline, CubicSpline, make_interp_spline, make_smo
 from scipy.spatial import cKDTree
 
 from gaitopt.errors import UserError
+from gaitopt.io.toml import SectionReader, parse_number
 
 #: functions allowed in parametric path expressions
 EXPRESSION_FUNCTIONS: dict[str, Callable] = {
@@ -400,8 +401,6 @@ def path_from_config(section, file: str = "<problem>", base_dir: str | Path = ".
     >>> round(p.duration, 6), round(float(p.speed(5.0)), 6)
     (10.0, 1.0)
     """
-    from gaitopt.optimal.problem import SectionReader, parse_number
-
     r = section if isinstance(section, SectionReader) else SectionReader(section, file, "path")
     if not r.has("kind"):
         raise r.error("kind", None, "this key is required; one of " + ", ".join(f'"{k}"' for k in KINDS) + " is allowed")

@@ -8,16 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from gaitopt import Swimmer
 from gaitopt.cli import main
 from gaitopt.errors import UserError
-from gaitopt.inspection import compare, gaits
+from gaitopt.inspection import compare
 from gaitopt.optimal.problem import Problem
 
 
 @pytest.fixture(scope="module")
-def surrogate():
-    return gaits.sampled_surrogate(Swimmer(hydrodynamics="decoupled"), limit=2.7, step=0.3)
+def surrogate(body):
+    return body[1]
 
 
 def _problem(target, gait=None, objective="path"):

@@ -9,7 +9,7 @@ import pytest
 
 from gaitopt.cli import main
 from gaitopt.errors import UserError
-from gaitopt.optimal.problem import Problem, load_problem, parse_number, parse_swimmer
+from gaitopt.optimal.problem import Problem, load_problem, parse_swimmer
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "problems").glob("*.toml"))
@@ -64,17 +64,6 @@ def test_defaults_from_minimal_dict():
     assert d["gait"]["intervals"] == 40 and d["target"] == {"y": 1.5}
 
 
-def test_parse_number():
-    assert parse_number("pi/4") == math.pi / 4
-    assert parse_number("-pi/2") == -math.pi / 2
-    assert parse_number("2*pi") == 2 * math.pi
-    assert parse_number("0.5pi") == 0.5 * math.pi
-    assert parse_number(3) == 3.0
-    assert parse_number(True) is None
-    assert parse_number("pie") is None
-    assert parse_number("pi/0") is None
-
-
 def test_parse_swimmer_shared_helper():
     sw = parse_swimmer({"links": 2, "hydrodynamics": "decoupled", "clearance": 0.5}, "t.toml")
     assert (sw.links, sw.hydrodynamics, sw.clearance) == (2, "decoupled", 0.5)
@@ -106,6 +95,14 @@ BAD = [
     ("[target]\nbeta = 1.0\nswimmer = 3\n", "target.swimmer = 3: unknown key; allowed here: beta, x, y"),
     ("[gait]\nperiod = 1.0\n", "target = None: this section is required"),
     ("[target\nbeta = 1.0\n", "not valid TOML"),
+    ("[target]\nbeta = 1.0\n[solver.ipopt]\nmu_strategy = true\n",
+     "solver.ipopt.mu_strategy = True: a string, an integer or a finite number is allowed"),
+    ("[target]\nbeta = 1.0\n[solver.ipopt]\nmax_iter = [1]\n", "solver.ipopt.max_iter = [1]: a string, an integer"),
+    ("[target]\nbeta = 1.0\n[solver.ipopt]\nmu_strateg = \"monotone\"\n",
+     "solver.ipopt.mu_strateg = 'monotone': IPOPT rejects it (No such IPOPT option: mu_strateg)"),
+    ("[target]\nbeta = 1.0\n[solver.ipopt]\nmu_strategy = \"sometimes\"\n", "solver.ipopt.mu_strategy = 'sometimes': IPOPT rejects it"),
+    ("[target]\nbeta = 1.0\n[solver.ipopt]\ntol = \"tight\"\n", "solver.ipopt.tol = 'tight': IPOPT rejects it"),
+    ("[target]\nbeta = 1.0\n[solver]\nipopt = 3\n", "solver.ipopt = 3: a TOML table ([section]) is required"),
 ]
 
 
@@ -134,3 +131,12 @@ def test_missing_file_and_bad_options(tmp_path, capsys):
     assert main(["solve", str(good), "--starts", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--starts" in err[0] and "a positive integer is allowed" in err[0]
+
+
+def test_ipopt_passthrough_table(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text('[target]\nbeta = 1.0\n[solver.ipopt]\nmu_strategy = "monotone"\nmax_iter = 7\nbound_push = 0.02\n')
+    p = load_problem(path)
+    assert p.solver.ipopt == {"mu_strategy": "monotone", "max_iter": 7, "bound_push": 0.02}
+    assert p.as_dict()["solver"]["ipopt"] == p.solver.ipopt
+    assert "ipopt" not in Problem.from_dict({"target": {"beta": 1.0}}).as_dict()["solver"]  # gait.json unchanged

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _coarse import coarse_surrogate
 from scipy.io import loadmat
 
+import gaitopt.cli.solve
 from gaitopt import Swimmer
 from gaitopt.cli import main
 from gaitopt.io.gaitfile import read_gait_npz
-from gaitopt.optimal.ocp import solve_problem
+from gaitopt.optimal.multistart import solve_problem
 from gaitopt.optimal.problem import load_problem
 
 SWIMMER = Swimmer(hydrodynamics="decoupled")
@@ -33,16 +33,14 @@ samples = 129
 
 
 @pytest.fixture(scope="module")
-def solved(tmp_path_factory):
+def solved(tmp_path_factory, coarse_surrogate):
     """Run ``gaitopt solve`` once on a small decoupled problem (coarse surrogate patched in)."""
-    import gaitopt.optimal.ocp
-
-    sur = coarse_surrogate(SWIMMER)
+    sur = coarse_surrogate
     root = tmp_path_factory.mktemp("solve")
     path = root / "turn.toml"
     path.write_text(PROBLEM)
     mp = pytest.MonkeyPatch()
-    mp.setattr(gaitopt.optimal.ocp, "default_surrogate", lambda problem: sur)
+    mp.setattr(gaitopt.cli.solve, "surrogate_for", lambda swimmer: sur)
     try:
         code = main(["solve", str(path), "--out", str(root / "out"), "--workers", "1"])
     finally:

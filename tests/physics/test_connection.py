@@ -121,7 +121,7 @@ def test_decoupled_straight_shape_closed_form():
 
 def decoupled_connection_by_momentum(sw, th):
     """Independent explicit formula (no Ad, no B, no Z): centroids c_j and axis angles alpha_j
-    written from the README convention; each link's momentum R_j diag(m_u, m_v) R_j^T V_j and
+    written from the convention of docs/theory.md; each link's momentum R_j diag(m_u, m_v) R_j^T V_j and
     angular momentum J w_j + c_j x p_j about the middle centroid, V_j = (u, v) + w J c_j + c_j',
     w_j = w + alpha_j'.  Zero total impulse is 3 linear equations for (u, v, w)."""
     a, b, l, mu, mv, J = link_constants(sw)

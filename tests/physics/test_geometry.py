@@ -1,4 +1,4 @@
-"""Body geometry: ellipses, the swimmer's link poses (README conventions), exact distances."""
+"""Body geometry: ellipses, the swimmer's link poses (conventions: docs/theory.md), exact distances."""
 
 import numpy as np
 import pytest

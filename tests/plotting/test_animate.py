@@ -7,8 +7,8 @@ from PIL import Image
 
 from gaitopt import Swimmer
 from gaitopt.plotting.animate import animate_tracking, figure_fit, figure_limits
+from gaitopt.tracking.family import FamilyFit
 from gaitopt.tracking.paths import DesiredPath
-from gaitopt.tracking.track import FamilyFit
 
 
 def test_tiny_gif(tmp_path):

@@ -5,8 +5,8 @@ import pytest
 
 from gaitopt import Swimmer
 from gaitopt.physics import se2
+from gaitopt.surrogate.sampled import sample_maps
 from gaitopt.theory.controllability import bracket_elements, controllability_map, span_measure
-from gaitopt.theory.studies import sample_maps
 
 
 class Toy:
@@ -86,7 +86,7 @@ def test_pure_translation_connection_never_spans():
 def test_decoupled_swimmer_map():
     sw = Swimmer(hydrodynamics="decoupled")
     g = np.linspace(-2.0, 2.0, 9)
-    m = sample_maps(sw, g)
+    m = sample_maps(sw, g, min_gap=0.5 * sw.clearance)
     cm = controllability_map(m.surrogate(), g, g, valid=m.valid, length=sw.l)
     s = cm.summary()
     assert s["valid_shapes"] == int(m.valid.sum())

@@ -1,20 +1,13 @@
-"""Magnus expansion (4.7)-(4.8) for s' = s xi, xi = -A theta': iterated integrals, convergence orders."""
+"""Magnus expansion (4.7)-(4.8) for s' = s xi, xi = -A theta': iterated integrals, coefficients, the bracket sign."""
 
 import numpy as np
 import pytest
 
 from gaitopt import Swimmer
 from gaitopt.physics import se2
-from gaitopt.theory.magnus import (
-    circle,
-    convergence_study,
-    iterated_integrals,
-    lissajous21,
-    magnus_coefficients,
-    magnus_terms,
-    predict_small_loop,
-    simulate_loop,
-)
+from gaitopt.physics.motion import simulate
+from gaitopt.theory.convergence import SIM_ATOL, SIM_RTOL, circle
+from gaitopt.theory.magnus import iterated_integrals, magnus_coefficients, magnus_terms, net_twist, predict_small_loop
 
 SW = Swimmer(hydrodynamics="decoupled")  # cheap, smooth; prediction and simulation use the same model
 BASES = [(-1.5, 1.5), (0.8, 0.4)]
@@ -65,18 +58,6 @@ def test_second_order_term_is_minus_area_times_curvature():
     np.testing.assert_allclose(p.xi, -p.area * SW.curvature(base), rtol=1e-5)
 
 
-@pytest.mark.parametrize("base_at", ["center", "start"])
-def test_circle_errors_scale_like_eps3_and_eps4(base_at):
-    eps = np.array([0.1, 0.05, 0.025])
-    st = convergence_study(SW, BASES, eps, SW.l, "circle", base_at, samples=2048)
-    for b in range(len(BASES)):
-        s2 = _slope(eps[-2:], st.err2[b, -2:])
-        s3 = _slope(eps[-2:], st.err3[b, -2:])
-        assert 2.6 < s2 < 3.4, (base_at, b, st.err2[b])
-        assert s3 > 3.6, (base_at, b, st.err3[b])
-        assert st.err3[b, -1] < st.err2[b, -1]  # and already smaller at this size
-
-
 def test_paper_sign_of_bracket_term_does_not_reach_fourth_order():
     """With the [A_i, F_jk] sign printed in (4.7) the error stays O(eps^3)."""
     eps = np.array([0.05, 0.025])
@@ -84,7 +65,7 @@ def test_paper_sign_of_bracket_term_does_not_reach_fourth_order():
     ours, paper = [], []
     for r in eps:
         path = circle(base, r, phase=0.3)
-        sim = simulate_loop(SW, path)
+        sim = net_twist(simulate(SW, [0.0, 1.0], path, rtol=SIM_RTOL, atol=SIM_ATOL))
         p = predict_small_loop(SW, path, base=base, samples=2048)
         alt = magnus_terms(p.coefficients, p.integrals, bracket_sign=-1.0)
         ours.append(np.linalg.norm(sim - p.xi))
@@ -92,19 +73,6 @@ def test_paper_sign_of_bracket_term_does_not_reach_fourth_order():
     assert _slope(eps, paper) < 3.3
     assert _slope(eps, ours) > 3.6
     assert paper[-1] > 5 * ours[-1]
-
-
-def test_lissajous_net_motion_is_third_order():
-    eps = np.array([0.1, 0.05, 0.025])
-    st = convergence_study(SW, BASES[:1], eps, SW.l, "lissajous", "center", samples=2048)
-    # zero net area: the second-order prediction is (numerically) zero, so err2 == net motion
-    np.testing.assert_allclose(st.err2, st.net, rtol=1e-6)
-    assert 2.8 < _slope(eps, st.net[0]) < 3.2
-    rel = st.err3[0] / st.net[0]
-    assert rel[-1] < 0.05 and np.all(np.diff(rel) < 0)
-    p = predict_small_loop(SW, lissajous21(BASES[0], 0.05), base=BASES[0])
-    assert abs(p.area) < 1e-10
-    assert np.linalg.norm(p.terms[3]) > 1e3 * np.linalg.norm(p.terms[2])
 
 
 def test_curvature_sources_agree_for_a_swimmer():

@@ -1,4 +1,4 @@
-"""Geometry studies along the C-shape line and directly sampled maps."""
+"""Geometry studies along the C-shape line."""
 
 import numpy as np
 import pytest
@@ -11,7 +11,6 @@ from gaitopt.theory.studies import (
     diagonal_shapes,
     gap_study,
     link_study,
-    sample_maps,
 )
 
 DEC = Swimmer(hydrodynamics="decoupled")
@@ -60,17 +59,3 @@ def test_ordering_detects_monotone_and_non_monotone_families():
     none = ok.copy()
     none[0, 1:] = False
     assert DiagonalStudy("t", "p", [1, 2, 3], r, inc, none, []).ordering(0.2)["increasing_fraction"] is None
-
-
-def test_sample_maps_and_surrogate():
-    g = np.linspace(-2.6, 2.6, 7)
-    m = sample_maps(DEC, g)
-    for i in (0, 3, 6):
-        for j in (0, 3, 6):
-            assert m.valid[i, j] == DEC.is_valid([g[i], g[j]])
-    assert not m.valid.all() and m.valid.any()
-    s = m.surrogate()
-    i, j = 3, 4
-    np.testing.assert_allclose(s.curvature([g[i], g[j]]), m.gamma[i, j], rtol=1e-9)
-    np.testing.assert_allclose(s.connection([g[i], g[j]]), m.A[i, j], rtol=1e-9)
-    assert s.clearance([g[i], g[j]]) == pytest.approx(DEC.min_distance([g[i], g[j]]) - DEC.clearance, rel=1e-9)
