@@ -18,6 +18,7 @@ if str(ROOT) not in sys.path:  # run as a script from anywhere: use this checkou
     sys.path.insert(0, str(ROOT))
 
 from gaitopt.physics.swimmer import Swimmer  # noqa: E402
+from gaitopt.surrogate import store  # noqa: E402
 
 
 def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int = 1, min_time: float = 0.0) -> dict:
@@ -63,8 +64,6 @@ def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int = 1, min
 
 def shipped_table(swimmer: Swimmer):
     """The shipped table of ``swimmer``; raises instead of building one (a build takes many minutes)."""
-    from gaitopt.surrogate import store
-
     if store.shipped_table_path(swimmer) is None:
         raise RuntimeError(
             "no shipped table in gaitopt/data matches this swimmer and the current table/BEM code "

@@ -40,6 +40,7 @@ from fourier_sqp import FourierGait, FourierSQP
 from gaitopt.optimal.guesses import initial_loops
 from gaitopt.optimal.multistart import solution_from_raw
 from gaitopt.optimal.nlp import GaitOCP
+from gaitopt.optimal.objectives import gait_costs
 from gaitopt.optimal.problem import load_problem
 from gaitopt.physics.motion import simulate
 from gaitopt.physics.swimmer import InvalidShapeError
@@ -178,8 +179,6 @@ def accepted(problem, bem: dict) -> bool:
 
 def compare(problem, repeats: int, rtol: float, surrogate=None, log=print) -> dict:
     """Our solver against the baseline on one problem (a loaded problem file)."""
-    from gaitopt.optimal.objectives import gait_costs
-
     name = problem.name
     sur = shipped_table(problem.swimmer).surrogate() if surrogate is None else surrogate
     w0, fit, fit_res = common_start(problem, sur)

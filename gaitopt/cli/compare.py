@@ -8,8 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitopt.cli.common import positive_int
-from gaitopt.cli.inspect import flag_errors
+from gaitopt.cli.common import flag_errors, positive_int
 from gaitopt.inspection.compare import NotConverged, compare_problem
 from gaitopt.optimal.problem import load_problem
 

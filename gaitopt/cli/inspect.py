@@ -7,13 +7,12 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from gaitopt.cli.common import add_swimmer_args, swimmer_from_args
+from gaitopt.cli.common import add_swimmer_args, flag_errors, swimmer_from_args
 from gaitopt.errors import UserError
 from gaitopt.inspection.design import (
     circle_rotation_gait,
@@ -33,42 +32,13 @@ from gaitopt.inspection.report import (
 from gaitopt.physics.swimmer import Swimmer
 from gaitopt.surrogate.store import surrogate_for
 
-_SWIMMER_DESTS = ("links", "decoupled", "semi_major", "aspect_ratio", "hinge_gap")
 #: the option of each design parameter named by the library's errors
 FLAGS = {name: "--" + name for name in ("beta", "centre", "width", "direction", "distance", "point", "refine", "period")}
 
 
-@contextmanager
-def flag_errors(flags: dict[str, str]) -> Iterator[None]:
-    """Re-raise a library :class:`UserError` that starts with a parameter name as one naming its option.
-
-    Library errors name the parameter (``beta: 0: ...``); on the command line the option is meant.
-
-    Examples
-    --------
-    >>> try:
-    ...     with flag_errors({"beta": "--beta"}):
-    ...         raise UserError("beta: 0: a non-zero net rotation is required")
-    ... except UserError as err:
-    ...     print(err)
-    --beta: 0: a non-zero net rotation is required
-    """
-    try:
-        yield
-    except UserError as err:
-        msg = str(err)
-        for name, flag in flags.items():
-            if msg.startswith(name) and msg[len(name) : len(name) + 1] in (":", " "):
-                raise UserError(flag + msg[len(name) :]) from None
-        raise
-
-
 def _add_swimmer_args_late(p: argparse.ArgumentParser) -> None:
     """Swimmer options after the sub-subcommand too (they override those given before it)."""
-    add_swimmer_args(p)
-    for action in p._actions:  # no defaults here: absent options keep the values given before
-        if action.dest in _SWIMMER_DESTS:
-            action.default = argparse.SUPPRESS
+    add_swimmer_args(p, defaults=False)  # absent options keep the values given before
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:

@@ -14,6 +14,8 @@ from pathlib import Path
 
 from gaitopt.cli.common import positive_int
 from gaitopt.errors import UserError
+from gaitopt.optimal.multistart import solve_problem
+from gaitopt.optimal.problem import load_problem
 from gaitopt.surrogate.store import surrogate_for
 
 
@@ -35,9 +37,6 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Solve, verify, print the summary, export; the exit status (see the module docstring)."""
-    from gaitopt.optimal.multistart import solve_problem
-    from gaitopt.optimal.problem import load_problem
-
     problem = load_problem(args.problem)
     out = Path(args.out) if args.out else Path("results") / problem.name
     if out.exists() and not out.is_dir():

@@ -22,8 +22,8 @@ from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from gaitopt.io.atomic import write_text
-from gaitopt.optimal.collocation import explain_status
 from gaitopt.optimal.guesses import initial_loops
+from gaitopt.optimal.ipopt import explain_status
 from gaitopt.optimal.nlp import GaitOCP
 from gaitopt.optimal.problem import Problem, Target
 from gaitopt.optimal.solution import Solution

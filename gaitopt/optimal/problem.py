@@ -26,7 +26,7 @@ from pathlib import Path
 
 from gaitopt.errors import config_error
 from gaitopt.io.toml import SectionReader, read_toml
-from gaitopt.optimal.collocation import check_ipopt_options
+from gaitopt.optimal.ipopt import check_ipopt_options
 from gaitopt.physics.swimmer import HYDRODYNAMICS, Swimmer
 
 OBJECTIVES = ("path", "energy", "torque")
@@ -253,12 +253,6 @@ class Problem:
             "solver": _solver_dict(self.solver),
             "verify": asdict(self.verify),
         }
-
-    def with_target(self, **components: float | None) -> Problem:
-        """A copy with a different target (a sweep)."""
-        from dataclasses import replace
-
-        return replace(self, target=Target(**{**asdict(self.target), **components}))
 
 
 def _gait(r: SectionReader) -> GaitSettings:

@@ -47,7 +47,7 @@ class Solution:
     status, success, iterations
         IPOPT's return status, whether it is a converged local minimum, and its iteration count.
     explanation : str
-        IPOPT's status in one line (:func:`gaitopt.optimal.collocation.explain_status`).
+        IPOPT's status in one line (:func:`gaitopt.optimal.ipopt.explain_status`).
     timings : dict
         ``build_s`` (NLP + solver), ``solve_s`` (IPOPT, best start), and for multistart
         ``all_starts_s``, ``wall_s``, ``workers``; ``verify_s`` after :meth:`verify`.
@@ -107,6 +107,10 @@ class Solution:
         self.errors: dict | None = None
         self.passed: bool | None = None
         self.min_clearance: float | None = None
+        self.min_clearance_time: float | None = None
+        self.clearance_ok: bool | None = None
+        self.verify_error: str | None = None
+        self.bem_poses: np.ndarray | None = None
         self.verified_with: dict | None = None
 
     # -- sampling -------------------------------------------------------------------------------
@@ -184,6 +188,7 @@ class Solution:
         self.min_clearance = float(gaps.min())
         self.min_clearance_time = float(g.t[int(np.argmin(gaps))])
         self.clearance_ok = bool(self.min_clearance >= sw.clearance * (1.0 - self.problem.verify.clearance_tol))
+        self.verify_error = None
         try:  # the gap is checked above; the BEM itself only needs the links apart
             poses = simulate(_Unchecked(sw), g.t, g.theta, **{**SIMULATION, **integrator})
         except (InvalidShapeError, OverlapError) as err:
@@ -223,7 +228,7 @@ class Solution:
                 "min_clearance_t": self.min_clearance_time,
                 "clearance_required": self.problem.swimmer.clearance,
                 "clearance_ok": self.clearance_ok,
-                "error": getattr(self, "verify_error", None),
+                "error": self.verify_error,
             },
             "solver": {
                 "status": self.status,
@@ -265,7 +270,7 @@ class Solution:
     def figure(self):
         """The gait figure (:func:`gaitopt.plotting.gait.gait_figure`), poses from the BEM when verified."""
         g = self.gait
-        poses = getattr(self, "bem_poses", None)
+        poses = self.bem_poses
         shown = Gait(g.t, g.theta, g.dtheta, poses) if poses is not None else g
         comp = {0: "u", 1: "v", 2: "omega"}[self.target.driving_component()]
         title = f"{self.problem.name}: {self.problem.objective} J = {self.objective:.5g}, final pose " + ", ".join(

@@ -88,8 +88,14 @@ def log(pose: ArrayLike) -> NDArray:
 # ---------------------------------------------------------------------------------------------
 # the local connection: body velocity, reconstruction and curvature, written once
 # ---------------------------------------------------------------------------------------------
-def _trig(x):
-    """``(cos, sin)`` of the array library that ``x`` belongs to (CasADi symbols or numpy)."""
+def trig(x):
+    """``(cos, sin)`` of the array library that ``x`` belongs to (CasADi symbols or numpy).
+
+    Examples
+    --------
+    >>> trig(0.5)[0] is np.cos
+    True
+    """
     if type(x).__module__.startswith("casadi"):
         import casadi as ca
 
@@ -127,6 +133,20 @@ def body_velocity(A, dtheta) -> list:
     return out
 
 
+def rotate(beta, x, y) -> list:
+    """The plane vector ``(x, y)`` rotated by ``beta``, ``R(beta) (x, y)``, in scalar arithmetic
+    (numpy arrays or CasADi expressions).
+
+    Examples
+    --------
+    >>> [round(float(c), 12) for c in rotate(np.pi / 2, 1.0, 0.0)]
+    [0.0, 1.0]
+    """
+    cos, sin = trig(beta)
+    c, s = cos(beta), sin(beta)
+    return [c * x - s * y, s * x + c * y]
+
+
 def reconstruction(beta, xi) -> list:
     """Pose rate of ``s' = s xi`` (eqs. 2.10, 2.11) from the heading and body velocity components.
 
@@ -138,10 +158,8 @@ def reconstruction(beta, xi) -> list:
     >>> [round(float(c), 12) for c in reconstruction(np.pi / 2, [1.0, 0.0, 0.3])]
     [0.0, 1.0, 0.3]
     """
-    cos, sin = _trig(beta)
-    c, s = cos(beta), sin(beta)
     u, v, w = xi
-    return [c * u - s * v, s * u + c * v, w]
+    return [*rotate(beta, u, v), w]
 
 
 def pose_rate(pose: ArrayLike, xi: ArrayLike) -> NDArray:

@@ -117,11 +117,6 @@ class Swimmer:
         """Centroid-to-hinge distance ``a + hinge_gap``."""
         return float(self.semi_major + self.hinge_gap)
 
-    @property
-    def n_bodies(self) -> int:
-        """Number of physical links carrying mass and fluid (3, or 2 without the middle link)."""
-        return self.links
-
     def with_(self, **changes) -> Swimmer:
         """A copy with some parameters changed."""
         return replace(self, **changes)
@@ -136,6 +131,22 @@ class Swimmer:
         """
         return {k: (float(v) if isinstance(v, float) else v) for k, v in asdict(self).items()}
 
+    def centroid_in_body(self, theta1, theta2) -> list:
+        """Centroid ``[x, y]`` of the physical links (equal masses) in the body frame, in scalar
+        arithmetic: numpy arrays or CasADi expressions of the two joint angles.
+
+        The link centroids (:func:`gaitopt.physics.geometry.link_poses`) are
+        ``l (1 + cos t1, -sin t1)``, ``-l (1 + cos t2, -sin t2)`` and ``(0, 0)``.
+
+        Examples
+        --------
+        >>> [float(c) for c in Swimmer(hydrodynamics="decoupled").centroid_in_body(0.0, 0.0)]
+        [0.0, 0.0]
+        """
+        cos, sin = se2.trig(theta1)
+        l, n = self.l, self.links
+        return [l * (cos(theta1) - cos(theta2)) / n, l * (sin(theta2) - sin(theta1)) / n]
+
     def centroid(self, theta: ArrayLike, poses: ArrayLike | None = None) -> NDArray:
         """Centroid of the physical links (equal masses) in the body frame or, with ``poses``
         (body-frame poses ``(x, y, beta)``), in the plane.  Shapes (..., 2) -> (..., 2).
@@ -146,17 +157,11 @@ class Swimmer:
         [0.0, 0.0]
         """
         th = np.asarray(theta, dtype=float)
-        l = self.l
-        t1, t2 = th[..., 0], th[..., 1]
-        # link centroids (geometry.link_poses): l (1 + cos t1, -sin t1), -l (1 + cos t2, -sin t2), (0, 0)
-        sx = l * (np.cos(t1) - np.cos(t2))
-        sy = l * (np.sin(t2) - np.sin(t1))
-        cb = np.stack([sx, sy], axis=-1) / self.links
+        cx, cy = self.centroid_in_body(th[..., 0], th[..., 1])
         if poses is None:
-            return cb
+            return np.stack([cx, cy], axis=-1)
         p = np.asarray(poses, dtype=float)
-        c, s = np.cos(p[..., 2]), np.sin(p[..., 2])
-        return p[..., :2] + np.stack([c * cb[..., 0] - s * cb[..., 1], s * cb[..., 0] + c * cb[..., 1]], axis=-1)
+        return p[..., :2] + np.stack(se2.rotate(p[..., 2], cx, cy), axis=-1)
 
     def ellipses(self, theta: ArrayLike, frame: ArrayLike = (0.0, 0.0, 0.0)) -> list[Ellipse]:
         """The links as ellipses (order link 1, link 2[, link 3]) in the frame ``frame``.

@@ -198,7 +198,7 @@ def _build_meta(tab: Table, grid: tuple, step: float, scale: float, sym: bool, r
         "max_abs_A": scale,
         "symmetry": sym,
         "physics_gap": physics_gap(sw),
-        "bem_version": getattr(bem, "BEM_VERSION", None),
+        "bem_version": bem.BEM_VERSION,
     }
 
 

@@ -34,7 +34,6 @@ from numpy.typing import NDArray
 from gaitopt.errors import UserError
 from gaitopt.io.atomic import write_with
 from gaitopt.physics import bem
-from gaitopt.physics import swimmer as _connection
 from gaitopt.physics.swimmer import Swimmer
 from gaitopt.surrogate.distances import PairDistances, Spline1D, pair_variables
 from gaitopt.surrogate.splines import GridSpline, Patch, PatchedSpline, Surrogate, metric_pack, metric_unpack, unrotated
@@ -138,8 +137,9 @@ def table_key(swimmer: Swimmer, theta_range=DEFAULT_RANGE, step: float = DEFAULT
     lo, hi, step = grid_params(theta_range, step)
     payload = {
         "format": FORMAT_VERSION,
-        "bem_version": getattr(bem, "BEM_VERSION", None),
-        "bem": [bem.RATE, bem.MIN_TERMS, bem.MAX_TERMS, getattr(_connection, "FD_STEP", None)],
+        "bem_version": bem.BEM_VERSION,
+        # the last slot held a finite-difference step, no longer used: kept so the shipped keys still match
+        "bem": [bem.RATE, bem.MIN_TERMS, bem.MAX_TERMS, None],
         "swimmer": swimmer.as_dict(),
         "grid": [lo, hi, step],
         "algorithm": [

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gaitopt.io.toml import SectionReader, read_toml
+from gaitopt.optimal.ipopt import check_ipopt_options
 from gaitopt.optimal.problem import parse_swimmer
 from gaitopt.physics.swimmer import Swimmer
 from gaitopt.tracking.paths import DesiredPath, path_from_config
@@ -96,7 +97,9 @@ def load_track_problem(file: str | Path) -> TrackProblem:
     o.tol = op.number("tol", o.tol, 0.0, 1.0, lo_open=True, hi_open=True)
     o.mu_strategy = op.choice("mu_strategy", o.mu_strategy, ("monotone", "adaptive"))
     o.check_points = op.integer("check_points", o.check_points, 0, 50)
+    o.ipopt = op.section("ipopt").scalars()
     op.done()
+    check_ipopt_options(o.ipopt, op.file, op.key("ipopt"))
     if o.horizon_cycles > 0 and o.step_cycles > o.horizon_cycles:
         raise op.error("step_cycles", o.step_cycles, f"at most horizon_cycles ({o.horizon_cycles:g}) is allowed")
     prob.optimal = o

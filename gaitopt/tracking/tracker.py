@@ -13,7 +13,7 @@ import shutil
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gaitopt.optimal.collocation import Constraints, DirectCollocation, reconstruction_rhs
+from gaitopt.physics import se2
 from gaitopt.physics.motion import ShapePath
 from gaitopt.physics.swimmer import Swimmer
 from gaitopt.tracking.family import DEFAULT_BOX, AdiabaticPlan
@@ -58,6 +59,9 @@ class TrackerOptions:
     """IPOPT's barrier strategy of the first try (a failed window is retried with the other)."""
     check_points: int = 8
     """Extra shapes inside each interval where the clearance is imposed too."""
+    ipopt: dict[str, str | int | float] = field(default_factory=dict)
+    """Any further IPOPT options (table ``[track.optimal.ipopt]``), passed through as given and applied
+    last, so they override the options above (checked when the file is loaded)."""
 
 
 class CollocationTracker(DirectCollocation):
@@ -108,15 +112,15 @@ class CollocationTracker(DirectCollocation):
             cons.add(Xs[:, k + 1] - ends[:, k], 0.0, 0.0)
         self.n_eq = len(cons)
         cons.add(self._clearance(fns["distance"], Xs, Xc, U), swimmer.clearance + opts.margin, np.inf)
-        wq = ca.DM(np.tile(self.colloc.B[1:], n)).T
-        J = h * (ca.dot(wq, L[0, :]) + opts.weight * ca.dot(wq, L[1, :])) + opts.smooth * h * ca.sumsqr(U)
+        wq = ca.DM(self.quadrature_weights()).T  # B[j] h
+        J = ca.dot(wq, L[0, :]) + opts.weight * ca.dot(wq, L[1, :]) + opts.smooth * h * ca.sumsqr(U)
         w = ca.vertcat(ca.reshape(Xs, -1, 1), ca.reshape(Xc, -1, 1), ca.reshape(U, -1, 1))
         p = ca.vertcat(x0, ca.reshape(R, -1, 1))
         ipopt = {"print_level": 0, "max_iter": int(opts.max_iter), "tol": float(opts.tol), "mu_strategy": opts.mu_strategy,
                  "acceptable_tol": 1e-4, "acceptable_iter": 15}
         if log_file:
             ipopt.update({"output_file": log_file, "file_print_level": 5})
-        self.build_solver("tracker", {"x": w, "p": p, "f": J, "g": cons.expr()}, ipopt)
+        self.build_solver("tracker", {"x": w, "p": p, "f": J, "g": cons.expr()}, ipopt, opts.ipopt)
         self.lbg, self.ubg = cons.bounds()
         box = np.array([opts.box, opts.box, *[np.inf] * 5])
         lo, hi = self.state_bounds(-box, box, (n + 1) + n * d)  # interval starts, then collocation points
@@ -126,19 +130,16 @@ class CollocationTracker(DirectCollocation):
     def dynamics(fA: ca.Function, swimmer: Swimmer) -> ca.Function:
         """``F(x, u, ref) -> (xdot, L)`` at one point: the state rate and the integrands ``(|theta'|^2, |c - ref|^2)``.
 
-        ``c`` is the body's centroid (:meth:`gaitopt.physics.swimmer.Swimmer.centroid`, written
-        here in CasADi), ``fA`` the surrogate's connection spline.
+        ``c`` is the body's centroid (:meth:`gaitopt.physics.swimmer.Swimmer.centroid_in_body`,
+        rotated by :func:`gaitopt.physics.se2.rotate`), ``fA`` the surrogate's connection spline.
         """
-        l, links = swimmer.l, swimmer.links
         x = ca.MX.sym("x", 7)
         u = ca.MX.sym("u", 2)
         ref = ca.MX.sym("ref", 2)
         th, dth, beta = x[0:2], x[2:4], x[6]
         sdot = reconstruction_rhs(ca.vec(fA(th)), dth, beta)
-        cb, sb = ca.cos(beta), ca.sin(beta)
-        bx = l * (ca.cos(th[0]) - ca.cos(th[1])) / links  # centroid in the body frame
-        by = l * (ca.sin(th[1]) - ca.sin(th[0])) / links
-        err = ca.vertcat(x[4] + cb * bx - sb * by, x[5] + sb * bx + cb * by) - ref
+        rx, ry = se2.rotate(beta, *swimmer.centroid_in_body(th[0], th[1]))  # the centroid's offset in the plane
+        err = ca.vertcat(x[4] + rx, x[5] + ry) - ref
         return ca.Function("F", [x, u, ref], [ca.vertcat(dth, u, sdot), ca.vertcat(ca.sumsqr(dth), ca.sumsqr(err))],
                            ["x", "u", "ref"], ["xdot", "L"])
 
@@ -331,29 +332,32 @@ def track_optimal(
     N, h, nw, nc, starts = _schedule(path.duration, plan, opts)
     hz = _Horizon(path, surrogate, swimmer, plan, opts, h, nw, starts[-1] + nw, ipopt_log)
     x0 = np.concatenate([hz.Gth[0], hz.Gdth[0], plan.start])
-    windows = []
-    s_actual = np.asarray(plan.start, dtype=float)
-    done = 0
-    for w_i, k0 in enumerate(starts):
-        last = w_i == len(starts) - 1
-        res, tries = hz.solve(w_i, len(starts), k0, x0)
-        commit = (N - k0) if last else nc
-        windows.append({k: res[k] for k in ("status", "success", "iterations", "f", "violation", "seconds", "mu_strategy")}
-                       | {"start": k0, "committed": commit, "tries": len(tries),
-                          "iterations_all_tries": sum(r["iterations"] for r in tries)})
-        if log:
-            log(_window_line(w_i, len(starts), res, tries))
-        k1 = k0 + commit
-        x0 = res["Xs"][:, commit].copy()
-        if opts.feedback and not last and bem is not None:
-            tt = np.linspace(hz.tk[k0], hz.tk[k1], 8 * commit + 1)
-            s_actual = simulate_piecewise(bem, tt, hz.segment(k0, k1).shape_path(), hz.tk[k0 + 1 : k1], s_actual, rtol=rtol)[-1]
-            x0[4:7] = s_actual
-        done = k1
-        if last:
-            break
-    assert done == N
-    hz.close()
+    try:
+        windows = []
+        s_actual = np.asarray(plan.start, dtype=float)
+        done = 0
+        for w_i, k0 in enumerate(starts):
+            last = w_i == len(starts) - 1
+            res, tries = hz.solve(w_i, len(starts), k0, x0)
+            commit = (N - k0) if last else nc
+            windows.append({k: res[k] for k in ("status", "success", "iterations", "f", "violation", "seconds", "mu_strategy")}
+                           | {"start": k0, "committed": commit, "tries": len(tries),
+                              "iterations_all_tries": sum(r["iterations"] for r in tries)})
+            if log:
+                log(_window_line(w_i, len(starts), res, tries))
+            k1 = k0 + commit
+            x0 = res["Xs"][:, commit].copy()
+            if opts.feedback and not last and bem is not None:
+                tt = np.linspace(hz.tk[k0], hz.tk[k1], 8 * commit + 1)
+                s_actual = simulate_piecewise(bem, tt, hz.segment(k0, k1).shape_path(), hz.tk[k0 + 1 : k1], s_actual, rtol=rtol)[-1]
+                x0[4:7] = s_actual
+            done = k1
+            if last:
+                break
+    finally:
+        hz.close()
+    if done != N:  # the last window commits the rest
+        raise RuntimeError(f"tracker committed {done} of {N} intervals")
     shape = PiecewiseQuadraticShape(hz.tk[:N], h, hz.Gth[:N].copy(), hz.Gdth[:N].copy(), hz.GU[:N].copy())
     return {"shape": shape, "windows": windows, "intervals": N, "h": h, "window_intervals": nw, "step_intervals": nc,
             "ipopt_log": "".join(hz.log_text)}

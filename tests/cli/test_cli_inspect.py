@@ -9,6 +9,7 @@ import pytest
 
 import gaitopt.cli.inspect as cli_inspect
 from gaitopt.cli import main
+from gaitopt.cli.common import flag_errors
 from gaitopt.errors import UserError
 
 
@@ -67,8 +68,8 @@ def test_cli_inspect_sideways_tables(cli_surrogate, tmp_path):
 
 def test_flag_errors_names_the_option():
     with pytest.raises(UserError, match=r"^--distance: 0: a non-zero"):
-        with cli_inspect.flag_errors(cli_inspect.FLAGS):
+        with flag_errors(cli_inspect.FLAGS):
             raise UserError("distance: 0: a non-zero lateral displacement is required")
     with pytest.raises(UserError, match=r"^no valid shape"):  # messages naming no parameter pass unchanged
-        with cli_inspect.flag_errors(cli_inspect.FLAGS):
+        with flag_errors(cli_inspect.FLAGS):
             raise UserError("no valid shape where the zero contours cross")

@@ -1,4 +1,4 @@
-"""The collocation core: exact quadrature and differentiation, constraint accumulation, IPOPT statuses and options."""
+"""The collocation core: exact quadrature and differentiation, constraint accumulation, the shared transcription base."""
 
 from __future__ import annotations
 
@@ -6,15 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from gaitopt.errors import UserError
-from gaitopt.optimal.collocation import (
-    SUCCESS,
-    Collocation,
-    Constraints,
-    DirectCollocation,
-    check_ipopt_options,
-    explain_status,
-)
+from gaitopt.optimal.collocation import Collocation, Constraints, DirectCollocation
 from gaitopt.optimal.trajectory import Trajectory
 
 
@@ -62,23 +54,3 @@ def test_constraints_accumulate_in_order():
     lo, hi = g.bounds()
     assert len(g) == 3 and lo.tolist() == [0.0, 0.0, -1.0] and hi.tolist() == [0.0, 0.0, np.inf]
     assert g.expr().shape == (3, 1)
-
-
-def test_statuses():
-    assert "Solve_Succeeded" in SUCCESS
-    assert explain_status("Solved_To_Acceptable_Level") == "converged to a local minimum (acceptable level)"
-    assert "solver.max_iter" in explain_status("Maximum_Iterations_Exceeded")
-    assert explain_status("Something_Else") == "IPOPT stopped without converging (Something_Else)"
-
-
-def test_ipopt_options_rejected_with_their_key():
-    check_ipopt_options({"mu_strategy": "monotone", "max_iter": 5, "acceptable_tol": 1e-4}, "p.toml")
-    for options, key in (({"bogus_option": 1}, "solver.ipopt.bogus_option"),  # unknown name (CasADi)
-                         ({"tol": "tight"}, "solver.ipopt.tol"),  # wrong type (CasADi)
-                         ({"mu_strategy": "sometimes"}, "solver.ipopt.mu_strategy"),  # bad value (IPOPT)
-                         ({"print_level": 99}, "solver.ipopt.print_level")):  # out of range (IPOPT)
-        with pytest.raises(UserError) as err:
-            check_ipopt_options(options, "p.toml")
-        message = str(err.value)
-        assert message.startswith(f"p.toml: {key} = ") and "IPOPT rejects it" in message
-        assert "\n" not in message

@@ -19,6 +19,8 @@ from gaitopt.tracking.problem import load_track_problem
         ("[track.optimal]\nhorizon_cycles = 2\nstep_cycles = 3", "track.optimal.step_cycles = 3"),
         ("[swimmer]\nlinks = 4", "swimmer.links = 4"),
         ("colour = 1", "colour = 1: unknown key"),
+        ("[track.optimal.ipopt]\nmu_strateg = 'adaptive'", "track.optimal.ipopt.mu_strateg = 'adaptive': IPOPT rejects it"),
+        ("[track.optimal.ipopt]\nacceptable_iter = true", "track.optimal.ipopt.acceptable_iter = True"),
     ],
 )
 def test_bad_problem_files(tmp_path, capsys, edit, fragment):
@@ -38,3 +40,10 @@ def test_shipped_problems_parse():
     for f in files:
         p = load_track_problem(f)
         assert p.path.duration > 0 and p.path.length() > 0
+
+
+def test_ipopt_pass_through_reaches_the_tracker(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text('[path]\nkind = "parametric"\nx = "t"\ny = "0*t"\nt_range = [0, 50]\n'
+                 "[track.optimal.ipopt]\nacceptable_iter = 7\nmu_init = 0.01\n")
+    assert load_track_problem(f).optimal.ipopt == {"acceptable_iter": 7, "mu_init": 0.01}

@@ -12,7 +12,7 @@ from gaitopt import Swimmer
 from gaitopt.tracking.family import fit_family, plan_adiabatic
 from gaitopt.tracking.paths import DesiredPath
 from gaitopt.tracking.runner import run_method
-from gaitopt.tracking.tracker import TrackerOptions, track_optimal
+from gaitopt.tracking.tracker import CollocationTracker, TrackerOptions, track_optimal
 
 #: the decoupled swimmer of the coarse surrogate (tests/conftest.py)
 SW = Swimmer(hydrodynamics="decoupled")
@@ -78,3 +78,12 @@ def test_feedback_corrects_a_wrong_model(coarse_surrogate):
         rms[fb] = r.metrics["rms_time_error"]
     # open loop on a model 15% too weak falls behind; closing the loop on the true motion keeps up
     assert rms[False] > 3.0 and rms[True] < 0.5 * rms[False]
+
+
+def test_ipopt_pass_through_reaches_the_tracker_solver(coarse_surrogate):
+    n, d = 4, 3
+    tr = CollocationTracker(coarse_surrogate, SW, n, 0.5, TrackerOptions(degree=d, ipopt={"max_iter": 1}))
+    x0 = np.array([0.3, -0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    guess = (np.tile(x0[:, None], (1, n + 1)), np.tile(x0[:, None], (1, n * d)), np.zeros((2, n)))
+    res = tr.solve(x0, np.tile([[1.0], [0.0]], (1, n * d)), guess)
+    assert res["iterations"] == 1 and res["status"] == "Maximum_Iterations_Exceeded"  # opts.max_iter is 1000

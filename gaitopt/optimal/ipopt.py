@@ -1,0 +1,85 @@
+"""IPOPT's vocabulary: the options every solve uses, the check of pass-through options, and what its return statuses mean.
+
+Kept apart from the transcriptions so that problem files and results (:mod:`gaitopt.optimal.problem`,
+:mod:`gaitopt.optimal.solution`) can use it without loading any transcription code.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from collections.abc import Mapping
+
+import casadi as ca
+
+from gaitopt.errors import config_error
+
+#: IPOPT return statuses counted as a converged local minimum
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+#: one-line explanations of IPOPT's other return statuses
+STATUS_EXPLAINED = {
+    "Infeasible_Problem_Detected": "IPOPT converged to a point of local infeasibility: the target cannot be reached "
+    "within the shape bounds and the clearance at this period (try a smaller target, a larger theta_max, or more starts)",
+    "Restoration_Failed": "IPOPT's restoration phase failed to find a feasible point: the target is probably "
+    "unreachable from these initial loops (try a smaller target or more starts)",
+    "Maximum_Iterations_Exceeded": "IPOPT reached solver.max_iter without converging (raise solver.max_iter or add starts)",
+    "Maximum_CpuTime_Exceeded": "IPOPT ran out of its CPU-time limit",
+    "Maximum_WallTime_Exceeded": "IPOPT ran out of its wall-time limit",
+    "Search_Direction_Becomes_Too_Small": "IPOPT's steps became too small before convergence (a badly scaled or degenerate problem)",
+    "Diverging_Iterates": "IPOPT's iterates diverged",
+    "Error_In_Step_Computation": "IPOPT could not compute a step (singular KKT system)",
+    "Invalid_Number_Detected": "IPOPT met NaN or Inf in the problem functions (a shape left the table grid?)",
+    "User_Requested_Stop": "the solve was interrupted",
+    "Not_Enough_Degrees_Of_Freedom": "the problem has more equality constraints than variables",
+}
+
+#: IPOPT options every transcription uses (each adds its own, and the problem file's pass-through wins)
+IPOPT_DEFAULTS = {"linear_solver": "mumps", "hessian_approximation": "exact"}
+
+
+def explain_status(status: str) -> str:
+    """One line explaining an IPOPT return status.
+
+    Examples
+    --------
+    >>> explain_status("Solve_Succeeded")
+    'converged to a local minimum'
+    """
+    if status in SUCCESS:
+        return "converged to a local minimum" + (" (acceptable level)" if status != "Solve_Succeeded" else "")
+    return STATUS_EXPLAINED.get(status, f"IPOPT stopped without converging ({status})")
+
+
+def check_ipopt_options(options: Mapping[str, str | int | float], source: str, prefix: str = "solver.ipopt") -> None:
+    """Raise a one-line :class:`~gaitopt.errors.UserError` naming ``prefix.<name>`` for an option IPOPT rejects.
+
+    Each option is tried alone on a one-variable NLP (CasADi rejects unknown names and wrong
+    types when it builds the solver, IPOPT rejects bad values when it starts).
+
+    Examples
+    --------
+    >>> check_ipopt_options({"mu_strategy": "monotone"}, "p.toml")
+    >>> check_ipopt_options({"mu_strateg": "monotone"}, "p.toml")
+    Traceback (most recent call last):
+    ...
+    gaitopt.errors.UserError: p.toml: solver.ipopt.mu_strateg = 'monotone': IPOPT rejects it (No such IPOPT option: mu_strateg)
+    """
+    x = ca.SX.sym("x")
+    for name, value in options.items():
+        buf = io.StringIO()
+        reason = ""
+        with contextlib.redirect_stdout(buf):
+            try:
+                probe = ca.nlpsol("probe", "ipopt", {"x": x, "f": x * x},
+                                  {"print_time": False, "ipopt": {"sb": "yes", "print_level": 0, name: value}})
+                probe(x0=1.0)
+                status = str(probe.stats()["return_status"])
+                if status == "Invalid_Option":
+                    reason = "an invalid value"
+            except RuntimeError as err:
+                reason = [line for line in str(err).splitlines() if line.strip()][-1].split(": ", 1)[-1].strip()
+                if reason.startswith("Invalid options"):
+                    reason = "an invalid value"
+        if reason:
+            raise config_error(source, f"{prefix}.{name}", value, f"IPOPT rejects it ({reason})")
