@@ -44,7 +44,6 @@ from gaitopt.optimal.objectives import gait_costs
 from gaitopt.optimal.problem import load_problem
 from gaitopt.physics.motion import simulate
 from gaitopt.physics.swimmer import InvalidShapeError
-from gaitopt.surrogate.distances import pair_distances
 from gaitopt.surrogate.splines import Surrogate
 
 PROBLEMS = ["rotate_pi4", "sideways", "segment"]
@@ -143,7 +142,7 @@ def bem_check(problem, sol, theta_fn, rtol: float) -> dict:
     if problem.gait.closed:
         th[-1] = th[0]
     t0 = time.perf_counter()
-    gaps = np.min(np.stack([pair_distances(sw, th, p) for p in sw.link_pairs()], -1), axis=-1)
+    gaps = sw.min_distances(th)
     try:
         poses = simulate(sw.with_(clearance=0.0), t, th, rtol=rtol)
     except InvalidShapeError as err:  # the gait makes links overlap: no physics to compare with

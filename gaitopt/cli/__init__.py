@@ -15,7 +15,7 @@ from gaitopt.errors import UserError
 from gaitopt.physics.swimmer import InvalidShapeError
 
 #: the subcommands, in the order ``gaitopt --help`` lists them
-COMMANDS = (solve, compare, inspect, track, reproduce, table, connection, simulate)
+COMMANDS = (connection, simulate, table, solve, inspect, compare, reproduce, track)
 
 
 def build_parser() -> OneLineParser:

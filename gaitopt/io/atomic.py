@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 
@@ -82,3 +83,52 @@ def write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -> None:
     """Atomically write ``path`` by calling ``writer(tmp_path)`` (for writers that want a file name)."""
     with atomic_path(path) as tmp:
         writer(tmp)
+
+
+def csv_field(value, fmt: str = ".10g") -> str:
+    """One CSV field: numbers with ``fmt`` (integers and booleans as integers), ``None`` and
+    non-finite numbers empty, anything else as ``str``.
+
+    Examples
+    --------
+    >>> [csv_field(v) for v in (1, True, 0.1 + 0.2, None, float("nan"), "a")]
+    ['1', '1', '0.3', '', '', 'a']
+    """
+    if value is None:
+        return ""
+    if isinstance(value, (bool, int)) or (hasattr(value, "dtype") and value.dtype.kind in "biu"):
+        return str(int(value))
+    if isinstance(value, float) or (hasattr(value, "dtype") and value.dtype.kind == "f"):
+        v = float(value)
+        return format(v, fmt) if math.isfinite(v) else ""
+    return str(value)
+
+
+def write_csv(
+    path: str | os.PathLike, rows: Iterable, columns: Sequence[str] | None = None, fmt: str = ".10g"
+) -> None:
+    """Atomic CSV with one header line: ``rows`` are dicts (``columns`` default: the first row's
+    keys) or sequences in the order of ``columns``; fields as :func:`csv_field` with ``fmt``.
+    No rows and no columns: an empty file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> p = Path(tempfile.mkdtemp()) / "a.csv"
+    >>> write_csv(p, [{"x": 1, "y": 0.5}, {"x": 2, "y": None}])
+    >>> p.read_text()
+    'x,y\\n1,0.5\\n2,\\n'
+    >>> write_csv(p, [[0.1, 2.0]], columns=["t", "x"], fmt=".3g"); p.read_text()
+    't,x\\n0.1,2\\n'
+    """
+    rows = list(rows)
+    if columns is None:
+        columns = list(rows[0].keys()) if rows else []
+    if not columns:
+        write_text(path, "")
+        return
+    lines = [",".join(columns)]
+    for r in rows:
+        values = [r.get(k) for k in columns] if isinstance(r, Mapping) else r
+        lines.append(",".join(csv_field(v, fmt) for v in values))
+    write_text(path, "\n".join(lines) + "\n")

@@ -46,6 +46,7 @@ class Progress:
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self._last_decile = -1
         self._step_end = 0.0
+        self._weighted = False  # steps of given weights: the count means nothing, only the fraction
 
     def update(self, n: float = 1) -> None:
         """Add ``n`` to the work done and redraw (at most twice a second)."""
@@ -57,6 +58,7 @@ class Progress:
 
         Returns the function that advances this step by one tick.
         """
+        self._weighted = True
         self.done = min(self.total, self._step_end)
         self._step_end = self.done + weight
         self.label = label
@@ -79,16 +81,16 @@ class Progress:
         self._last = now
         frac = min(self.done / self.total, 1.0) if self.total else 1.0
         eta = el * (1.0 - frac) / frac if frac > 0 else float("inf")
-        count = f"{self.done:g}/{self.total:g}"
+        count = "" if self._weighted else f"{self.done:g}/{self.total:g} "
         if self._tty:
             bar = "#" * int(30 * frac)
-            self.stream.write(f"\r{self.label}: [{bar:<30}] {count} {100 * frac:5.1f}% {el:6.0f}s elapsed, ~{eta:.0f}s left ")
+            self.stream.write(f"\r{self.label}: [{bar:<30}] {count}{100 * frac:5.1f}% {el:6.0f}s elapsed, ~{eta:.0f}s left ")
         else:
             dec = int(10 * frac)
             if dec == self._last_decile:
                 return
             self._last_decile = dec
-            self.stream.write(f"{self.label}: {count} ({100 * frac:.0f}%) {el:.0f}s elapsed, ~{eta:.0f}s left\n")
+            self.stream.write(f"{self.label}: {count}({100 * frac:.0f}%) {el:.0f}s elapsed, ~{eta:.0f}s left\n")
         self.stream.flush()
         self._shown = True
 

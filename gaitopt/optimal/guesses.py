@@ -72,17 +72,18 @@ def reconstruct(surrogate, t: NDArray, theta: NDArray, dtheta: NDArray) -> NDArr
 
 
 def clearance_margin(surrogate, theta: NDArray, clearance: float) -> NDArray:
-    """Smallest smooth pair distance minus the clearance (all ones when the surrogate has none).
+    """Smallest smooth pair distance minus the clearance, ``surrogate.clearance(theta, clearance)``
+    (all ones when the surrogate has no distance functions).
 
     Examples
     --------
     >>> class TwoPairs:
-    ...     def distances(self, th): return np.stack([th[..., 0], th[..., 1]], -1)
+    ...     def clearance(self, th, required): return np.minimum(th[..., 0], th[..., 1]) - required
     >>> clearance_margin(TwoPairs(), np.array([[2.0, 3.0]]), 1.0).tolist()
     [1.0]
     """
     try:
-        return np.min(surrogate.distances(theta), axis=-1) - clearance
+        return surrogate.clearance(theta, clearance)
     except RuntimeError:
         return np.ones(np.shape(theta)[:-1])
 

@@ -1,7 +1,8 @@
 """The physics of the swimmer (paper sec. 2): elliptical links in an ideal fluid, their added mass, the local connection, its curvature and the motion it produces.
 
 Modules, bottom up: :mod:`~gaitopt.physics.se2` (SE(2) and se(2), the reconstruction and the
-curvature formula), :mod:`~gaitopt.physics.geometry` (ellipses, link poses, exact distances),
+curvature formula), :mod:`~gaitopt.physics.geometry` (ellipses, link poses),
+:mod:`~gaitopt.physics.distance` (exact signed ellipse distances, vectorised),
 :mod:`~gaitopt.physics.bem` (spectral boundary method for the added mass and its shape
 derivatives), :mod:`~gaitopt.physics.nystrom` (an independent Nystrom check of it),
 :mod:`~gaitopt.physics.swimmer` (the :class:`~gaitopt.physics.swimmer.Swimmer`: inertia,

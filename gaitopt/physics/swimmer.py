@@ -26,14 +26,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from gaitopt.physics import se2
 from gaitopt.physics.bem import DEFAULT_TOL, OverlapError, added_mass, auto_terms, isolated_added_mass
-from gaitopt.physics.geometry import (
-    Ellipse,
-    distance_lower_bound,
-    ellipse_distance,
-    link_poses,
-    link_velocity_jacobian,
-    rigid_inertia,
-)
+from gaitopt.physics.distance import distance_lower_bound, ellipse_distances
+from gaitopt.physics.geometry import Ellipse, link_poses, link_velocity_jacobian, rigid_inertia
 
 HYDRODYNAMICS = ("coupled", "decoupled")
 #: default minimum allowed gap between any two links, in units of the semi-minor axis b
@@ -179,35 +173,77 @@ class Swimmer:
         """Pairs of physical links (1-based link numbers) whose distance is constrained."""
         return [(1, 2), (1, 3), (2, 3)] if self.links == 3 else [(1, 2)]
 
-    def distances(self, theta: ArrayLike) -> dict[tuple[int, int], float]:
-        """Exact signed distance between each pair of links at shape ``theta``."""
-        el = self.ellipses(theta)
-        return {(i, j): ellipse_distance(el[i - 1], el[j - 1]) for i, j in self.link_pairs()}
+    def link_distances(
+        self, theta: ArrayLike, pairs: list[tuple[int, int]] | None = None, return_params: bool = False
+    ):
+        """Exact signed distances of link pairs at shapes ``theta`` (..., 2), vectorised over shapes.
 
-    def _close_pairs(self, theta: ArrayLike, margin: float) -> dict[tuple[int, int], float]:
-        """Exact distances of the pairs not certified farther than ``margin`` by a cheap bound."""
-        el = self.ellipses(theta)
-        out = {}
-        for i, j in self.link_pairs():
-            if distance_lower_bound(el[i - 1], el[j - 1]) < margin:
-                out[(i, j)] = ellipse_distance(el[i - 1], el[j - 1])
-        return out
+        Parameters
+        ----------
+        theta
+            Shapes, shape (..., 2).
+        pairs
+            Link pairs (1-based), default :meth:`link_pairs`.
+        return_params
+            Also return the boundary parameters ``t, s`` of the closest points of each pair
+            (:func:`gaitopt.physics.distance.ellipse_distances`; NaN where the links overlap).
 
-    def min_distance(self, theta: ArrayLike) -> float:
-        """Smallest gap between any two links (negative when they overlap) at one shape."""
-        return min(self.distances(theta).values())
-
-    def min_distances(self, theta: ArrayLike) -> NDArray:
-        """:meth:`min_distance` at each of the shapes ``(..., 2)``, shape ``(...)``.
+        Returns
+        -------
+        ndarray (..., npairs)
+            Gap of each pair (negative: minus the overlap depth), with ``t, s`` of the same shape
+            when ``return_params``.
 
         Examples
         --------
-        >>> Swimmer(hydrodynamics="decoupled").min_distances(np.zeros((4, 2))).shape
-        (4,)
+        >>> Swimmer(hydrodynamics="decoupled").link_distances([[0.0, 0.0]]).round(9).tolist()
+        [[48.0, 4.0, 4.0]]
         """
         th = np.asarray(theta, dtype=float)
-        d = [self.min_distance(x) for x in th.reshape(-1, 2)]
-        return np.array(d, dtype=float).reshape(th.shape[:-1])
+        if th.shape[-1:] != (2,):
+            raise ValueError(f"theta must have shape (..., 2), got {th.shape}")
+        pairs = self.link_pairs() if pairs is None else [tuple(p) for p in pairs]
+        for p in pairs:
+            if p not in self.link_pairs():
+                raise ValueError(f"pair {p} is not a constrained pair of this swimmer: {self.link_pairs()}")
+        poses = link_poses(th, self.l, self.links)
+        pi = poses[..., [i - 1 for i, _ in pairs], :]
+        pj = poses[..., [j - 1 for _, j in pairs], :]
+        a, b = self.a, self.b
+        zi, zj = pi[..., 0] + 1j * pi[..., 1], pj[..., 0] + 1j * pj[..., 1]
+        return ellipse_distances(a, b, zi, pi[..., 2], a, b, zj, pj[..., 2], return_params=return_params)
+
+    def distances(self, theta: ArrayLike) -> dict[tuple[int, int], float | NDArray]:
+        """Exact signed distance between each pair of links at shape(s) ``theta`` (2,) or (..., 2).
+
+        A float per pair for one shape, an array of shape (...) per pair for many
+        (:meth:`link_distances`).
+
+        Examples
+        --------
+        >>> {p: round(d, 9) for p, d in Swimmer(links=2, hydrodynamics="decoupled").distances([0.0, 0.0]).items()}
+        {(1, 2): 48.0}
+        """
+        d = self.link_distances(theta)
+        one = np.ndim(theta) == 1
+        return {p: (float(d[k]) if one else d[..., k]) for k, p in enumerate(self.link_pairs())}
+
+    def min_distance(self, theta: ArrayLike) -> float:
+        """Smallest gap between any two links (negative when they overlap) at one shape."""
+        th = np.asarray(theta, dtype=float)
+        if th.shape != (2,):
+            raise ValueError(f"theta must be one shape (theta1, theta2), got shape {th.shape}")
+        return float(self.min_distances(th))
+
+    def min_distances(self, theta: ArrayLike) -> NDArray:
+        """:meth:`min_distance` at each of the shapes ``(..., 2)``, shape ``(...)``, vectorised.
+
+        Examples
+        --------
+        >>> Swimmer(hydrodynamics="decoupled").min_distances(np.zeros((4, 2))).round(9).tolist()
+        [4.0, 4.0, 4.0, 4.0]
+        """
+        return np.min(self.link_distances(theta), axis=-1)
 
     def min_gap(self, theta: ArrayLike) -> tuple[float, NDArray]:
         """Closest approach of any two links (exact ellipse distances) over shapes ``(n, 2)``,
@@ -234,7 +270,9 @@ class Swimmer:
         th = np.asarray(theta, dtype=float)
         if th.shape != (2,) or not np.all(np.isfinite(th)):
             raise InvalidShapeError(f"shape must be two finite angles (theta1, theta2), got {theta!r}")
-        for (i, j), d in self._close_pairs(th, self.clearance).items():
+        el = self.ellipses(th)
+        close = [(i, j) for i, j in self.link_pairs() if distance_lower_bound(el[i - 1], el[j - 1]) < self.clearance]
+        for (i, j), d in zip(close, self.link_distances(th, close)):
             if d < self.clearance:
                 what = "overlap" if d < 0 else f"are {d:.4g} apart, closer than the clearance {self.clearance:.4g}"
                 raise InvalidShapeError(

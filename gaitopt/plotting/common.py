@@ -81,16 +81,20 @@ def new_figure(rows: int = 1, cols: int = 1, size: tuple[float, float] | None = 
     return fig
 
 
-def set_fast(on: bool) -> None:
-    """Draft quality for the paper figures (no constrained layout, lower resolution): about twice as fast.
+def set_fast(on: bool) -> bool:
+    """Draft quality for the paper figures (no constrained layout, lower resolution): about twice as
+    fast.  Returns the previous setting, to restore it.
 
     Examples
     --------
-    >>> set_fast(True); paper_figure((4.0, 3.0)).get_layout_engine() is None
+    >>> was = set_fast(True); paper_figure((4.0, 3.0)).get_layout_engine() is None
     True
-    >>> set_fast(False)
+    >>> set_fast(was)
+    True
     """
+    was = _FAST["on"]
     _FAST["on"] = bool(on)
+    return was
 
 
 def paper_figure(figsize: tuple[float, float]) -> Figure:
@@ -98,8 +102,9 @@ def paper_figure(figsize: tuple[float, float]) -> Figure:
 
     Examples
     --------
-    >>> paper_figure((5.0, 4.0)).get_layout_engine() is not None
+    >>> was = set_fast(False); paper_figure((5.0, 4.0)).get_layout_engine() is not None
     True
+    >>> _ = set_fast(was)
     """
     if _FAST["on"]:
         fig = blank_figure(figsize)

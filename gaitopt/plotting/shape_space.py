@@ -172,8 +172,7 @@ def _sample(src, c: int, theta_max: float | None, n: int, clearance: float | Non
     grid = np.stack(np.meshgrid(t1, t2, indexing="ij"), -1)
     gam = src.curvature(grid)[..., c]
     try:
-        need = src.clearance_required if clearance is None else clearance
-        valid = np.min(src.distances(grid), axis=-1) >= need
+        valid = src.clearance(grid, clearance) >= 0
     except RuntimeError:
         valid = np.ones(gam.shape, bool)
     return t1, t2, gam, valid

@@ -1,17 +1,15 @@
 """The curvature maps of the report (:class:`Maps`: a shipped table or a grid sampled on the fly) and
-the CSV files beside its figures.
+the CSV rows beside its figures (written by :func:`gaitopt.io.atomic.write_csv`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from gaitopt.io.atomic import write_text
 from gaitopt.physics.swimmer import Swimmer
 from gaitopt.reproduce.settings import MAX_PLOT_POINTS
 from gaitopt.surrogate.sampled import sample_maps
@@ -82,34 +80,3 @@ def map_rows(m: Maps) -> list[dict]:
     g = m.gamma
     return [{"theta1": a, "theta2": b, "valid": int(m.valid[i, j]), "gamma_u": g[i, j, 0], "gamma_v": g[i, j, 1], "gamma_omega": g[i, j, 2]}
             for i, a in enumerate(m.theta1) for j, b in enumerate(m.theta2)]
-
-
-def _csv_field(v) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, (bool, np.bool_)):
-        return str(int(v))
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        return "" if not np.isfinite(v) else f"{float(v):.10g}"
-    return str(v)
-
-
-def write_csv(path: Path, rows: list[dict]) -> None:
-    """Atomic CSV of a list of flat dicts, the keys of the first row as columns (None, NaN -> empty).
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.csv"
-    >>> write_csv(p, [{"x": 1, "y": 0.5}, {"x": 2, "y": None}])
-    >>> p.read_text()
-    'x,y\\n1,0.5\\n2,\\n'
-    """
-    if not rows:
-        write_text(path, "")
-        return
-    keys = list(rows[0].keys())
-    lines = [",".join(keys)] + [",".join(_csv_field(r.get(k)) for k in keys) for r in rows]
-    write_text(path, "\n".join(lines) + "\n")

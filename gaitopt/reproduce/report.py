@@ -80,9 +80,12 @@ def run(out: str | Path = "results", quick: bool = False, grid: int | None = Non
     bar = Progress(total=PROGRESS_TOTAL, enabled=progress)
     ctx = Context(out, fig_dir, s, bar)
     t0 = time.monotonic()
-    set_fast(s.quick)
-    for section in SECTIONS:
-        section(ctx)
+    was_fast = set_fast(s.quick)
+    try:
+        for section in SECTIONS:
+            section(ctx)
+    finally:
+        set_fast(was_fast)  # the draft mode is this run's, not the process's
     ctx.results["runtime_s"] = time.monotonic() - t0
     write_json(ctx.path("results.json"), {"settings": s.as_json(), "results": ctx.results, "claims": ctx.claims})
     write_report(ctx)

@@ -7,12 +7,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from gaitopt.io.atomic import write_json
+from gaitopt.io.atomic import write_csv, write_json
 from gaitopt.physics.motion import loop46
 from gaitopt.physics.swimmer import Swimmer
 from gaitopt.plotting import paper
 from gaitopt.reproduce.loops import detour_paths, enclosed_rotation, gait_from_straight, reparametrised, simulate_bem
-from gaitopt.reproduce.maps import Maps, map_rows, sampled_maps, tabled_maps, write_csv
+from gaitopt.reproduce.maps import Maps, map_rows, sampled_maps, tabled_maps
 from gaitopt.reproduce.settings import PAPER, THETA_MAX, Context
 
 

@@ -6,9 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitopt.io.atomic import write_json
+from gaitopt.io.atomic import write_csv, write_json
 from gaitopt.plotting import paper
-from gaitopt.reproduce.maps import write_csv
 from gaitopt.reproduce.settings import Context
 from gaitopt.theory.studies import DiagonalStudy, aspect_study, gap_study, link_study
 

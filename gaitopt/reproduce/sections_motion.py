@@ -8,12 +8,11 @@ import numpy as np
 from scipy.optimize import root
 
 from gaitopt.inspection.design import zero_curvature_points
-from gaitopt.io.atomic import write_json
+from gaitopt.io.atomic import write_csv, write_json
 from gaitopt.physics.motion import loop46
 from gaitopt.physics.swimmer import InvalidShapeError
 from gaitopt.plotting import paper
 from gaitopt.reproduce.loops import simulate_bem
-from gaitopt.reproduce.maps import write_csv
 from gaitopt.reproduce.settings import Context
 from gaitopt.theory.controllability import controllability_map
 from gaitopt.theory.convergence import circle, convergence_study

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gaitopt.physics.motion import loop46, simulate
-from gaitopt.surrogate.distances import min_distance, pair_distances
+from gaitopt.surrogate.distances import pair_distances
 from gaitopt.surrogate.sampling import sample_physics
 from gaitopt.surrogate.table import Table
 
@@ -46,7 +46,7 @@ def accuracy_shapes(table: Table, samples: int, seed: int = 0, box: float = 2.6)
     for _ in range(500):
         cand = rng.uniform(lo, hi, (4000, 2))
         d12 = pair_distances(sw, cand, (1, 2))
-        d = np.minimum(d12, min_distance(sw, cand)) if sw.links == 3 else d12
+        d = np.minimum(d12, sw.min_distances(cand)) if sw.links == 3 else d12
         ok = d >= sw.clearance
         masks = (ok, ok & (d12 < sw.clearance + sw.b), ok & (d < sw.clearance + 0.5 * sw.b))
         for k, m in enumerate(masks):
@@ -94,7 +94,7 @@ def check_accuracy(
     scG = float(np.abs(table.gamma[table.computed]).max())
     scM = float(np.abs(table.metric[table.computed]).max())
     sw = table.swimmer
-    near = min_distance(sw, th) < sw.clearance + 0.5 * sw.b
+    near = sw.min_distances(th) < sw.clearance + 0.5 * sw.b
     near12 = pair_distances(sw, th, (1, 2)) < sw.clearance + sw.b
     every = np.ones(len(th), bool)
     worst = int(np.argmax(np.abs(dA).reshape(len(th), -1).max(axis=1)))

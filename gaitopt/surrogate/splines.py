@@ -352,9 +352,14 @@ class Surrogate:
             raise RuntimeError("this surrogate has no distance functions (build it from a table)")
         return self._distance(theta)
 
-    def clearance(self, theta: ArrayLike) -> NDArray:
-        """Smallest smooth pair distance minus the required clearance (>= 0 means valid)."""
-        return np.min(self.distances(theta), axis=-1) - self.clearance_required
+    def clearance(self, theta: ArrayLike, required: float | None = None) -> NDArray:
+        """Smallest smooth pair distance minus the required clearance (>= 0 means valid).
+
+        ``required`` defaults to :attr:`clearance_required`; raises RuntimeError without
+        distance functions (:meth:`distances`).
+        """
+        need = self.clearance_required if required is None else required
+        return np.min(self.distances(theta), axis=-1) - need
 
     # -- CasADi face --------------------------------------------------------------------------
     def casadi(self):

@@ -10,8 +10,6 @@ method on scaled copies of the path.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import time
 from collections.abc import Callable
@@ -22,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gaitopt.errors import UserError, config_error
-from gaitopt.io.atomic import write_json, write_text
+from gaitopt.io.atomic import write_csv, write_json, write_text
 from gaitopt.io.gaitfile import Gait, write_gait
 from gaitopt.physics.motion import ShapePath
 from gaitopt.physics.swimmer import Swimmer
@@ -151,12 +149,7 @@ def write_limits(problem: TrackProblem, rows: list[dict], out_dir: str | Path, m
     from gaitopt.plotting.animate import figure_limits  # local: matplotlib is slow to import
 
     od = Path(out_dir)
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(LIMIT_KEYS)
-    for r in rows:
-        w.writerow([f"{r[k]:.6g}" for k in LIMIT_KEYS])
-    write_text(od / "limits.csv", buf.getvalue())
+    write_csv(od / "limits.csv", [[r[k] for k in LIMIT_KEYS] for r in rows], columns=LIMIT_KEYS, fmt=".6g")
     write_json(od / "limits.json", {"problem": problem.name, "model": model_name, "surrogate": source, "rows": rows})
     figure_limits(od / "limits.png", rows, title=f"{problem.name}: adiabatic tracking error vs displacement per period / radius of curvature")
 
@@ -253,10 +246,8 @@ def solve_track(problem: TrackProblem, surrogate=None, log: Callable[[str], None
 
 
 def _write_csv(file: Path, header: str, cols) -> None:
-    """Columns ``cols`` as a CSV file with one header line, written atomically."""
-    buf = io.StringIO()
-    np.savetxt(buf, np.column_stack(cols), delimiter=",", header=header, comments="", fmt="%.12g")
-    write_text(file, buf.getvalue())
+    """Columns ``cols`` (arrays, stacked side by side) as a CSV file with the header ``header``."""
+    write_csv(file, np.column_stack(cols), columns=header.split(","), fmt=".12g")
 
 
 def _method_summary(problem: TrackProblem, name: str, r: MethodResult) -> dict:

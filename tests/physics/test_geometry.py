@@ -6,14 +6,13 @@ from scipy.optimize import minimize
 
 from gaitopt import Ellipse, InvalidShapeError, Swimmer
 from gaitopt.physics import se2
-from gaitopt.physics.geometry import (
+from gaitopt.physics.distance import (
     distance_lower_bound,
     ellipse_distance,
-    link_poses,
-    link_velocity_jacobian,
+    ellipse_distances,
     point_ellipse_signed_distance,
-    rigid_inertia,
 )
+from gaitopt.physics.geometry import link_poses, link_velocity_jacobian, rigid_inertia
 
 L = 22.0  # a + hinge_gap of the paper's body
 
@@ -149,6 +148,27 @@ def test_ellipse_distance_against_brute_force(e1, e2):
     assert ellipse_distance(e2, e1) == pytest.approx(d, abs=1e-9)
     lb = distance_lower_bound(e1, e2)
     assert lb <= d + 1e-12
+    # the vectorised function itself, both orders in one call, against brute force
+    v = ellipse_distances(
+        e1.a, e1.b, np.array([e1.zc, e1.zc]), np.array([e1.angle, e1.angle]),
+        e2.a, e2.b, np.array([e2.zc, e2.zc]), np.array([e2.angle, e2.angle]),
+    )
+    w = ellipse_distances(e2.a, e2.b, e2.zc, e2.angle, e1.a, e1.b, e1.zc, e1.angle)
+    np.testing.assert_allclose(v, brute_distance(e1, e2), rtol=0, atol=1e-7)
+    assert float(w) == pytest.approx(d, abs=1e-9)
+
+
+def test_ellipse_distances_cases():
+    # separated along x and y, touching, and overlapping (depth of the deeper boundary point)
+    z2 = np.array([5 + 0j, 3j, 4 + 0j, 3 + 0j])
+    d = ellipse_distances(2.0, 1.0, np.zeros(4, complex), np.zeros(4), 2.0, 1.0, z2, np.zeros(4))
+    np.testing.assert_allclose(d[:3], [1.0, 1.0, 0.0], atol=1e-12)
+    assert d[3] == pytest.approx(ellipse_distance(Ellipse(2.0, 1.0), Ellipse(2.0, 1.0, (3.0, 0.0))), abs=1e-9)
+    assert d[3] < 0
+    # a rotated pair against the one-pair routine
+    e1, e2 = Ellipse(3.0, 0.5, (0.0, 0.0), 0.3), Ellipse(2.0, 0.7, (2.0, 2.5), -1.1)
+    v = ellipse_distances(3.0, 0.5, np.array([0j]), np.array([0.3]), 2.0, 0.7, np.array([2 + 2.5j]), np.array([-1.1]))
+    assert v[0] == pytest.approx(ellipse_distance(e1, e2), abs=1e-12)
 
 
 def test_overlapping_ellipses_have_negative_distance():

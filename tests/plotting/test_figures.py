@@ -45,9 +45,9 @@ def maps():
 
 @pytest.fixture
 def fast():
-    set_fast(True)
+    was = set_fast(True)
     yield
-    set_fast(False)
+    set_fast(was)
 
 
 def png_size(data: bytes) -> tuple[int, int]:

@@ -16,6 +16,8 @@ def test_theorem_31_gait_from_straight_and_zero_points():
     t = np.linspace(0, 2 * np.pi, 721)
     beta_sim = simulate(sw, t, loop46())[-1, 2]
     assert enclosed_rotation(sw, loop46().theta(t)) == pytest.approx(beta_sim, rel=1e-4)
+    # the report's kind of model (maps sampled with a reduced gap, as reproduce's geometry studies), not the
+    # shared coarse surrogate: the from-straight design is tested on what the report designs with
     sur = sample_maps(sw, np.linspace(-2.9, 2.9, 13), min_gap=0.5 * sw.clearance).surrogate()
     path, period, info = gait_from_straight(sur, sw, 0.5)
     # enclosed_rotation is the chord trapezoid rule, O(h^2): 721 samples of this loop leave 6e-6

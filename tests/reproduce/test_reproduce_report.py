@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from gaitopt.cli import main
+from gaitopt.plotting.common import set_fast
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -14,7 +15,9 @@ PNG = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro")
+    was = set_fast(False)
     rc = main(["reproduce", "--quick", "--grid", "7", "--out", str(out), "--no-progress"])
+    assert set_fast(was) is False  # the quick run's draft figures do not leak into the process
     return rc, out
 
 

@@ -8,14 +8,13 @@ import pytest
 from gaitopt import Swimmer
 from gaitopt.errors import UserError
 from gaitopt.surrogate.build import build_table
-from gaitopt.surrogate.distances import min_distance
 from gaitopt.surrogate.table import physics_gap
 
 DEC = Swimmer(hydrodynamics="decoupled")
 
 
 def test_valid_and_computed_flags(tiny):
-    d = min_distance(DEC, np.stack(np.meshgrid(tiny.theta1, tiny.theta2, indexing="ij"), -1))
+    d = DEC.min_distances(np.stack(np.meshgrid(tiny.theta1, tiny.theta2, indexing="ij"), -1))
     np.testing.assert_array_equal(tiny.valid, d >= DEC.clearance)
     np.testing.assert_array_equal(tiny.computed, d >= physics_gap(DEC))
     # the vectorised distances against the scalar exact ones, at nodes near the clearance

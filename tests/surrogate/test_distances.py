@@ -1,4 +1,4 @@
-"""Exact vectorised pair distances and the smooth per-pair distance splines (gaitopt.surrogate.distances)."""
+"""Exact pair distances of a swimmer and the smooth per-pair distance splines (gaitopt.surrogate.distances)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from gaitopt import Swimmer
-from gaitopt.physics.geometry import Ellipse, ellipse_distance
 from gaitopt.surrogate.build import build_table
-from gaitopt.surrogate.distances import ellipse_distances, pair_distances, pair_variables, radius_of_curvature
+from gaitopt.surrogate.distances import pair_distances, pair_variables, radius_of_curvature
 from gaitopt.surrogate.splines import unrotated
 from gaitopt.surrogate.store import DATA_DIR
 from gaitopt.surrogate.table import Table
@@ -38,19 +37,6 @@ def test_pair_distances_match_scalar_exact(links):
         # deep overlaps (a smooth continuation only): both are sampled-and-refined depths, refined
         # differently where the depth has kinks (medial axis); they agree closely
         np.testing.assert_allclose(d[~apart], ex[~apart], rtol=0, atol=1e-4)
-
-
-def test_ellipse_distances_cases():
-    # separated along x and y, touching, and overlapping (depth of the deeper boundary point)
-    z2 = np.array([5 + 0j, 3j, 4 + 0j, 3 + 0j])
-    d = ellipse_distances(2.0, 1.0, np.zeros(4, complex), np.zeros(4), 2.0, 1.0, z2, np.zeros(4))
-    np.testing.assert_allclose(d[:3], [1.0, 1.0, 0.0], atol=1e-12)
-    assert d[3] == pytest.approx(ellipse_distance(Ellipse(2.0, 1.0), Ellipse(2.0, 1.0, (3.0, 0.0))), abs=1e-9)
-    assert d[3] < 0
-    # a rotated pair against the scalar routine
-    e1, e2 = Ellipse(3.0, 0.5, (0.0, 0.0), 0.3), Ellipse(2.0, 0.7, (2.0, 2.5), -1.1)
-    v = ellipse_distances(3.0, 0.5, np.array([0j]), np.array([0.3]), 2.0, 0.7, np.array([2 + 2.5j]), np.array([-1.1]))
-    assert v[0] == pytest.approx(ellipse_distance(e1, e2), abs=1e-12)
 
 
 def test_radius_of_curvature():

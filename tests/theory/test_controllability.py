@@ -86,6 +86,7 @@ def test_pure_translation_connection_never_spans():
 def test_decoupled_swimmer_map():
     sw = Swimmer(hydrodynamics="decoupled")
     g = np.linspace(-2.0, 2.0, 9)
+    # sampled on the map's own grid: the map needs the validity mask of exactly these nodes
     m = sample_maps(sw, g, min_gap=0.5 * sw.clearance)
     cm = controllability_map(m.surrogate(), g, g, valid=m.valid, length=sw.l)
     s = cm.summary()
