@@ -7,6 +7,7 @@ Kept apart from the transcriptions so that problem files and results (:mod:`gait
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import io
 from collections.abc import Mapping
 
@@ -51,6 +52,28 @@ def explain_status(status: str) -> str:
     return STATUS_EXPLAINED.get(status, f"IPOPT stopped without converging ({status})")
 
 
+#: linear solvers IPOPT loads from the HSL library at run time
+HSL_SOLVERS = ("ma27", "ma57", "ma77", "ma86", "ma97")
+
+
+def hsl_available(options: Mapping[str, str | int | float] | None = None) -> bool:
+    """Whether IPOPT can load the HSL library (``hsllib``, default ``libhsl.so`` or ``libcoinhsl.so``).
+
+    Examples
+    --------
+    >>> hsl_available({"hsllib": "no-such-library.so"})
+    False
+    """
+    names = [str(options["hsllib"])] if options and "hsllib" in options else ["libhsl.so", "libcoinhsl.so"]
+    for name in names:
+        try:
+            ctypes.CDLL(name)
+        except OSError:
+            continue
+        return True
+    return False
+
+
 def check_ipopt_options(options: Mapping[str, str | int | float], source: str, prefix: str = "solver.ipopt") -> None:
     """Raise a one-line :class:`~gaitopt.errors.UserError` naming ``prefix.<name>`` for an option IPOPT rejects.
 
@@ -65,6 +88,12 @@ def check_ipopt_options(options: Mapping[str, str | int | float], source: str, p
     ...
     gaitopt.errors.UserError: p.toml: solver.ipopt.mu_strateg = 'monotone': IPOPT rejects it (No such IPOPT option: mu_strateg)
     """
+    solver = options.get("linear_solver")
+    if solver in HSL_SOLVERS and not hsl_available(options):
+        # checked without IPOPT: a solver whose HSL library fails to load can crash IPOPT's clean-up
+        raise config_error(source, f"{prefix}.linear_solver", solver,
+                           f"IPOPT cannot load the HSL library (libhsl.so or libcoinhsl.so, or {prefix}.hsllib) "
+                           "that this solver needs; 'mumps', shipped with CasADi, is always available")
     x = ca.SX.sym("x")
     for name, value in options.items():
         buf = io.StringIO()

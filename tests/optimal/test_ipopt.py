@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pytest
 
 from gaitopt.errors import UserError
-from gaitopt.optimal.ipopt import SUCCESS, check_ipopt_options, explain_status
+from gaitopt.optimal.ipopt import SUCCESS, check_ipopt_options, explain_status, hsl_available
 
 
 def test_statuses():
@@ -26,3 +29,20 @@ def test_ipopt_options_rejected_with_their_key():
         message = str(err.value)
         assert message.startswith(f"p.toml: {key} = ") and "IPOPT rejects it" in message
         assert "\n" not in message
+
+
+def test_unloadable_hsl_solver_is_a_clean_error():
+    # IPOPT's clean-up after failing to load HSL for ma97 crashes the process, so the check must not
+    # reach IPOPT: run it in a child process, which would die with a signal if it did
+    code = (
+        "from gaitopt.errors import UserError\n"
+        "from gaitopt.optimal.ipopt import check_ipopt_options\n"
+        "try:\n"
+        "    check_ipopt_options({'linear_solver': 'ma97', 'hsllib': 'no-such-hsl.so'}, 'p.toml')\n"
+        "except UserError as err:\n"
+        "    print(err)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("p.toml: solver.ipopt.linear_solver = 'ma97': IPOPT cannot load the HSL library")
+    assert hsl_available({"hsllib": "no-such-hsl.so"}) is False
