@@ -19,3 +19,13 @@ def test_readme_python_snippet_runs_and_prints_its_comment():
     with contextlib.redirect_stdout(out):
         exec(compile(code, str(README), "exec"), {})
     assert out.getvalue().strip() == expected
+
+
+def test_readme_quick_start_problem_file_is_valid(tmp_path):
+    from gaitopt.optimal.problem import load_problem
+
+    toml = re.search(r"```toml\n(.*?)```", README.read_text(), flags=re.S).group(1)
+    f = tmp_path / "my_turn.toml"
+    f.write_text(toml)
+    p = load_problem(f)
+    assert p.name == "my_turn" and p.target.beta is not None and p.solver.starts == 2
