@@ -132,6 +132,13 @@ def _solve_size(
     return float(x), cw, {"bracket": [lo, hi], "size_max_valid": float(s_max)}
 
 
+def _designed(g: LoopGait, method: str, beta: float, info: dict, surrogate, swimmer) -> LoopGait:
+    """``g`` with its design record (method, target, predicted motion, root finding) after the exact clearance check."""
+    g.design = {"method": method, "target": {"beta": beta}, "predicted": predicted_motion(surrogate, g), **info}
+    check_exact(swimmer, g)
+    return g
+
+
 def circle_rotation_gait(
     surrogate,
     beta: float,
@@ -170,14 +177,8 @@ def circle_rotation_gait(
     r_max = _largest_valid_size(surrogate, lambda r: circle_loop(c, r), r_hi, margin, box)
     r, cw, info = _solve_size(surrogate, lambda r, cw: circle_loop(c, r, cw), beta, r_max, f"circles about {c.tolist()}")
     g = circle_loop(c, r, cw).with_period(period)
-    g.design = {
-        "method": "circle about a centre, radius by brentq on the enclosed omega-curvature (eq. 3.5)",
-        "target": {"beta": beta},
-        "predicted": predicted_motion(surrogate, g),
-        **info,
-    }
-    check_exact(swimmer, g)
-    return g
+    return _designed(g, "circle about a centre, radius by brentq on the enclosed omega-curvature (eq. 3.5)",
+                     beta, info, surrogate, swimmer)
 
 
 def rotation_gait_from_straight(
@@ -231,14 +232,8 @@ def rotation_gait_from_straight(
         f"loops from the straight shape along direction {direction:.4g} rad",
     )
     g = straight_loop(L, direction, width, cw).with_period(period)
-    g.design = {
-        "method": "ellipse from the straight shape along a ray, reach by brentq on the enclosed omega-curvature (eq. 3.5)",
-        "target": {"beta": beta},
-        "predicted": predicted_motion(surrogate, g),
-        **info,
-    }
-    check_exact(swimmer, g)
-    return g
+    return _designed(g, "ellipse from the straight shape along a ray, reach by brentq on the enclosed omega-curvature "
+                     "(eq. 3.5)", beta, info, surrogate, swimmer)
 
 
 def zero_curvature_points(surrogate, resolution: int = 241, margin: float = 0.0) -> list[dict]:

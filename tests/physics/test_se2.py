@@ -1,9 +1,12 @@
-"""SE(2) machinery against the matrix Lie group it represents (3x3 homogeneous matrices)."""
+"""SE(2) machinery against the matrix Lie group it represents (3x3 homogeneous matrices), and the
+connection formulas written once: curvature (eq. 4.2), body velocity and reconstruction (eq. 2.11)."""
 
+import casadi as ca
 import numpy as np
 import pytest
 from scipy.linalg import expm, logm
 
+from gaitopt import Swimmer
 from gaitopt.physics import se2
 
 RNG = np.random.default_rng(12345)
@@ -110,3 +113,72 @@ def test_constant_twist_flow_is_exp():
     xi = np.array([1.3, -0.4, 0.9])
     sol = solve_ivp(lambda t, s: se2.pose_rate(s, xi), (0.0, 1.0), np.zeros(3), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(sol.y[:, -1], se2.exp(xi), atol=1e-10)
+
+
+# -- the connection's curvature (eq. 4.2) and the reconstruction (eq. 2.11), written once ------------
+SHAPES = [(0.3, -0.5), (-1.2, 0.4), (0.9, 1.1)]
+SWIMMERS = [
+    Swimmer(),
+    Swimmer(links=2),
+    Swimmer(hydrodynamics="decoupled"),
+    Swimmer(links=2, hydrodynamics="decoupled", aspect_ratio=6.0),
+]
+
+
+@pytest.mark.parametrize("sw", SWIMMERS, ids=lambda s: f"{s.links}-{s.hydrodynamics}")
+def test_curvature_matches_swimmer_and_finite_differences(sw):
+    h = 1e-5
+    shapes = [np.array(th) for th in SHAPES if sw.is_valid(th)]
+    assert len(shapes) >= 2
+    for th in shapes:
+        A, dA1, dA2 = sw.connection_and_derivatives(th)
+        gamma = sw.curvature(th)
+        np.testing.assert_allclose(se2.curvature(A, dA1, dA2), gamma, rtol=1e-13, atol=1e-15)
+        # independent: central differences of the connection, the bracket as a matrix commutator
+        fd = [(sw.connection(th + h * e) - sw.connection(th - h * e)) / (2 * h) for e in np.eye(2)]
+        np.testing.assert_allclose(fd[0], dA1, rtol=1e-6, atol=1e-7 * np.abs(dA1).max())
+        np.testing.assert_allclose(fd[1], dA2, rtol=1e-6, atol=1e-7 * np.abs(dA2).max())
+        X1, X2 = hat(A[:, 0]), hat(A[:, 1])
+        by_hand = fd[0][:, 1] - fd[1][:, 0] - vee(X1 @ X2 - X2 @ X1)
+        np.testing.assert_allclose(se2.curvature(A, *fd), gamma, rtol=1e-6, atol=1e-7 * np.abs(gamma).max())
+        np.testing.assert_allclose(by_hand, gamma, rtol=1e-6, atol=1e-7 * np.abs(gamma).max())
+
+
+def test_curvature_is_vectorised():
+    rng = np.random.default_rng(1)
+    A, dA1, dA2 = rng.normal(size=(3, 4, 5, 3, 2))
+    out = se2.curvature(A, dA1, dA2)
+    assert out.shape == (4, 5, 3)
+    for i in range(4):
+        for j in range(5):
+            np.testing.assert_array_equal(out[i, j], se2.curvature(A[i, j], dA1[i, j], dA2[i, j]))
+
+
+def test_body_velocity_and_reconstruction_numpy_equals_casadi():
+    rng = np.random.default_rng(2)
+    A_num = rng.normal(size=(3, 2))
+    dth_num = rng.normal(size=2)
+    beta_num = 0.7
+    # numpy scalars
+    xi_np = se2.body_velocity(A_num.tolist(), dth_num.tolist())
+    rate_np = se2.reconstruction(beta_num, xi_np)
+    np.testing.assert_allclose(xi_np, -A_num @ dth_num, rtol=1e-14)
+    # CasADi SX, evaluated at the same numbers
+    A_sx = ca.SX.sym("A", 3, 2)
+    dth_sx = ca.SX.sym("dth", 2)
+    beta_sx = ca.SX.sym("beta")
+    xi_sx = se2.body_velocity([[A_sx[i, j] for j in range(2)] for i in range(3)], [dth_sx[0], dth_sx[1]])
+    rate_sx = se2.reconstruction(beta_sx, xi_sx)
+    f = ca.Function("f", [A_sx, dth_sx, beta_sx], [ca.vertcat(*xi_sx), ca.vertcat(*rate_sx)])
+    xi_ca, rate_ca = (np.asarray(v).ravel() for v in f(A_num, dth_num, beta_num))
+    np.testing.assert_allclose(xi_ca, xi_np, rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(rate_ca, rate_np, rtol=1e-14, atol=1e-15)
+    # numpy arrays of samples (a whole trajectory at once)
+    As = rng.normal(size=(7, 3, 2))
+    dths = rng.normal(size=(7, 2))
+    betas = rng.normal(size=7)
+    xi_vec = se2.body_velocity([[As[:, i, j] for j in range(2)] for i in range(3)], [dths[:, 0], dths[:, 1]])
+    rate_vec = se2.reconstruction(betas, xi_vec)
+    for k in range(7):
+        rate_k = np.asarray(f(As[k], dths[k], betas[k])[1]).ravel()
+        np.testing.assert_allclose([r[k] for r in rate_vec], rate_k, rtol=1e-13, atol=1e-15)
