@@ -33,6 +33,17 @@ def swimmer() -> Swimmer:
     return Swimmer(hydrodynamics="decoupled")
 
 
+@pytest.fixture(
+    scope="session",
+    params=[Swimmer(), Swimmer(links=2), Swimmer(hydrodynamics="decoupled"),
+            Swimmer(links=2, hydrodynamics="decoupled", aspect_ratio=6.0)],
+    ids=lambda s: f"{s.links}-{s.hydrodynamics}",
+)
+def swimmer_variant(request) -> Swimmer:
+    """Each of four bodies in turn: 3 and 2 links, coupled and decoupled, one with other proportions."""
+    return request.param
+
+
 @pytest.fixture(scope="session")
 def coarse_surrogate(swimmer):
     """Bicubic surrogate of :func:`swimmer` sampled on ``-2.8:0.2:2.8`` in both angles."""

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from scipy.linalg import expm, logm
 
-from gaitopt import Swimmer
 from gaitopt.physics import se2
 
 RNG = np.random.default_rng(12345)
@@ -117,16 +116,10 @@ def test_constant_twist_flow_is_exp():
 
 # -- the connection's curvature (eq. 4.2) and the reconstruction (eq. 2.11), written once ------------
 SHAPES = [(0.3, -0.5), (-1.2, 0.4), (0.9, 1.1)]
-SWIMMERS = [
-    Swimmer(),
-    Swimmer(links=2),
-    Swimmer(hydrodynamics="decoupled"),
-    Swimmer(links=2, hydrodynamics="decoupled", aspect_ratio=6.0),
-]
 
 
-@pytest.mark.parametrize("sw", SWIMMERS, ids=lambda s: f"{s.links}-{s.hydrodynamics}")
-def test_curvature_matches_swimmer_and_finite_differences(sw):
+def test_curvature_matches_swimmer_and_finite_differences(swimmer_variant):
+    sw = swimmer_variant
     h = 1e-5
     shapes = [np.array(th) for th in SHAPES if sw.is_valid(th)]
     assert len(shapes) >= 2

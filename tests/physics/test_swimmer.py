@@ -7,23 +7,14 @@ from __future__ import annotations
 import json
 
 import numpy as np
-import pytest
 
 from gaitopt import Swimmer
 from gaitopt.physics.model import ConnectionModel
 from gaitopt.surrogate.store import surrogate_for
 
-SHAPES = [(0.3, -0.5), (-1.2, 0.4), (0.9, 1.1)]
-SWIMMERS = [
-    Swimmer(),
-    Swimmer(links=2),
-    Swimmer(hydrodynamics="decoupled"),
-    Swimmer(links=2, hydrodynamics="decoupled", aspect_ratio=6.0),
-]
 
-
-@pytest.mark.parametrize("sw", SWIMMERS, ids=lambda s: f"{s.links}-{s.hydrodynamics}")
-def test_centroid_is_mean_of_link_centres(sw):
+def test_centroid_is_mean_of_link_centres(swimmer_variant):
+    sw = swimmer_variant
     rng = np.random.default_rng(4)
     thetas = rng.uniform(-1.5, 1.5, size=(5, 2))
     poses = rng.normal(size=(5, 3)) * [30.0, 30.0, 2.0]
@@ -35,8 +26,8 @@ def test_centroid_is_mean_of_link_centres(sw):
         np.testing.assert_allclose(cp, np.mean([e.center for e in sw.ellipses(th, frame=pose)], axis=0), atol=1e-12)
 
 
-@pytest.mark.parametrize("sw", SWIMMERS, ids=lambda s: f"{s.links}-{s.hydrodynamics}")
-def test_as_dict_round_trip(sw):
+def test_as_dict_round_trip(swimmer_variant):
+    sw = swimmer_variant
     d = sw.as_dict()
     assert Swimmer(**d) == sw
     assert Swimmer(**json.loads(json.dumps(d))) == sw
