@@ -318,6 +318,7 @@ def subsampled_surrogate(table, k: int) -> Surrogate:
     """The surrogate of ``table``'s base grid on every ``k``-th grid line (end lines kept), without
     the refinement patches; the same pair-distance functions as the full table."""
     full = table.surrogate()
+    dist = table.pair_distances()
 
     def idx(n):
         i = list(range(0, n, k))
@@ -331,8 +332,8 @@ def subsampled_surrogate(table, k: int) -> Surrogate:
         np.asarray(table.A)[sel],
         np.asarray(table.gamma)[sel],
         np.asarray(table.metric)[sel],
-        distance=full.distances,
-        distance_casadi=full.casadi()["distance"],
+        distance=dist,
+        distance_casadi=dist.casadi(),
         clearance=full.clearance_required,
     )
 

@@ -1,27 +1,18 @@
-"""Part 2: wall time to build the shipped three-link table, serial and with all cores, and the LU floor.
+"""Part 2: wall time to build the shipped three-link table from scratch, serial and with all cores, its accuracy, and the LU floor.
 
-A full build samples the BEM at tens of thousands of shapes, too long to repeat inside a
-benchmark run on a shared machine.  So the build is **timed on a representative subset and
-extrapolated**, with everything except the BEM samples measured for real:
+Both builds run for real (:func:`gaitopt.surrogate.build.build_table`, the recipe of the shipped
+table, ``workers=1`` and then all cores, in the same run, so their ratio is the parallel
+speed-up under the same load), and the first one's surrogate is checked against the direct BEM
+(:func:`gaitopt.surrogate.accuracy.check_accuracy`).  A third build with the BEM replaced by the
+shipped table's spline (through ``build_table``'s ``sampler`` argument) measures everything else
+(pair distances, masks, smooth fill, error estimate, patch geometry) and counts the BEM shapes of
+each stage: the profile in docs/benchmarks.md.  ``--quick`` does the same on a coarser grid
+without refinement patches (so its totals are not the shipped table's).
 
-1. :func:`gaitopt.surrogate.build.build_table` runs for real on the shipped table's grid (masks, smooth
-   fill, error estimate, refinement patches, pair distances: all of it), except that its sampler (all
-   of its BEM work, :func:`gaitopt.surrogate.sampling.sample_physics` by default) is replaced through
-   its ``sampler`` argument by an interceptor.  Each intercepted call returns the
-   values of the shipped table's base spline at the requested shapes (exact at the base nodes,
-   so the build finds the same refinement patches), and times the real BEM sampling, with the
-   requested ``workers``, on two random subsets of the requested shapes (``m/2`` and ``m``).
-2. The BEM time of each call is extrapolated linearly from the two subset timings
-   (``intercept + slope * n``: the intercept is the worker-pool start-up, the slope the cost per
-   shape), and added to the measured time of everything else.
-
-The subsets are timed with ``workers=1`` and with all cores, interleaved within each call.  ``--quick`` does the same on a
-coarser grid without refinement patches (so its totals are not the shipped table's).
-
-The floor: at each subset shape, one dense LU factorisation and solve of the BEM's collocation
+The floor: at each of a few sampled shapes, one dense LU factorisation and solve of the BEM's collocation
 matrix size (``scipy.linalg.lu_factor`` + ``lu_solve`` with ``3 K`` right-hand sides, random
 matrix of the same size), against the measured cost of one table entry (``A``, its exact shape
-derivatives for ``gamma``, and ``M_r``) and of one connection alone.
+derivatives for ``gamma``, and ``M_r``: one BEM solve) and of one connection alone.
 """
 
 from __future__ import annotations
@@ -35,84 +26,44 @@ from _common import median_time, shipped_table
 
 from gaitopt.physics.bem import auto_terms
 from gaitopt.physics.swimmer import Swimmer
+from gaitopt.surrogate.accuracy import check_accuracy
 from gaitopt.surrogate.build import build_table
-from gaitopt.surrogate.sampling import physics_task, sample_physics
-from gaitopt.surrogate.splines import Surrogate
+from gaitopt.surrogate.sampling import physics_task
+from gaitopt.surrogate.table import bem_swimmer
 
 QUICK_STEP = 0.16
-SUBSET_FULL = 400
-SUBSET_QUICK = 96  # at least 2 chunks of sampling.CHUNK per timed subset, so the pool is used
+ACCURACY_SAMPLES_FULL = 600
+ACCURACY_SAMPLES_QUICK = 12
 FLOOR_SHAPES_FULL = 60
 FLOOR_SHAPES_QUICK = 6
 
 
-class _Interceptor:
-    """The ``sampler`` of a build (in place of ``sample_physics``): model values + timed BEM subsets.
+def _children_cpu() -> float:
+    """CPU seconds of the terminated child processes (worker pools) so far."""
+    import resource
 
-    Each call times the real BEM sampling on two random subsets of the requested shapes, once
-    per worker count, interleaved (serial and parallel see the same shapes and the same load).
-    """
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
-    def __init__(self, real, model: Surrogate, subset: int, worker_counts, rng: np.random.Generator) -> None:
-        self.real, self.model, self.subset, self.rng = real, model, subset, rng
-        self.worker_counts = list(worker_counts)
-        self.calls: list[dict] = []
-        self.inside_s = 0.0
 
-    def __call__(self, swimmer, points, workers=None, executor=None, progress=True, label=""):
-        t0 = time.perf_counter()
+def _profile(sw: Swimmer, shipped, grid: tuple, step: float, patches: bool) -> dict:
+    """A build whose BEM is the shipped spline: the time of everything else, and the BEM shapes per stage."""
+    model = shipped.surrogate()
+    shapes: dict[str, int] = {}
+    sample: list = []
+
+    def sampler(swimmer, points, workers=None, executor=None, progress=True, label=""):
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        n = len(pts)
-        m2 = min(self.subset, n)
-        m1 = max(1, m2 // 2)
-        pick = self.rng.permutation(n)
-        sizes = ((m1, pick[:m1]), (m2, pick[m1 : m1 + m2] if n >= m1 + m2 else pick[:m2]))
-        timings = {w: [] for w in self.worker_counts}
-        for m, sel in sizes:
-            for w in self.worker_counts:
-                t = time.perf_counter()
-                self.real(swimmer, pts[sel], workers=w, progress=False)
-                timings[w].append((m, time.perf_counter() - t))
-        call = {"label": label, "shapes": n, "subset_sizes": [m1, m2], "sample": pts[pick[:m2]], "by_workers": {}}
-        for w, ((a, ta), (b, tb)) in timings.items():
-            slope = (tb - ta) / (b - a) if b > a else tb / b
-            intercept = max(ta - slope * a, 0.0)
-            if slope <= 0:  # noise: fall back to the plain mean cost
-                slope, intercept = tb / b, 0.0
-            call["by_workers"][w] = {"subset_s": [ta, tb], "per_shape_ms": 1e3 * slope, "startup_s": intercept,
-                                     "estimated_s": intercept + slope * n}
-        self.calls.append(call)
-        out = (self.model.connection(pts), self.model.curvature(pts), self.model.metric(pts))
-        self.inside_s += time.perf_counter() - t0
-        return out
+        shapes[label] = shapes.get(label, 0) + len(pts)
+        sample.append(pts[:: max(1, len(pts) // 40)])
+        return model.connection(pts), model.curvature(pts), model.metric(pts)
 
-
-def _stubbed_build(sw: Swimmer, shipped, theta_range, step, worker_counts, subset: int, seed: int,
-                   patches: bool = True) -> dict:
-    """One real build with intercepted BEM sampling; estimates for every worker count."""
-    model = Surrogate(shipped.theta1, shipped.theta2, shipped.A, shipped.gamma, shipped.metric)
-    stub = _Interceptor(sample_physics, model, subset, worker_counts, np.random.default_rng(seed))
     t0 = time.perf_counter()
-    tab = build_table(sw, theta_range, step, workers=1, progress=False, patches=patches, sampler=stub)
-    wall = time.perf_counter() - t0
-    if not stub.calls:
+    build_table(sw, grid, step, workers=1, progress=False, patches=patches, sampler=sampler)
+    if not shapes:
         raise RuntimeError("build_table no longer samples through its sampler: update bench_tables.py")
-    other = wall - stub.inside_s  # masks, fill, error estimate, patches' geometry, pair distances
-    n = sum(c["shapes"] for c in stub.calls)
-    runs = {}
-    for w in worker_counts:
-        bem = sum(c["by_workers"][w]["estimated_s"] for c in stub.calls)
-        runs[w] = {
-            "workers": w,
-            "other_phases_s": other,
-            "bem_estimated_s": bem,
-            "bem_shapes": n,
-            "full_table_s": other + bem,
-            "ms_per_valid_shape": 1e3 * bem / max(n, 1),
-            "calls": [{"label": c["label"], "shapes": c["shapes"], "subset_sizes": c["subset_sizes"],
-                       **c["by_workers"][w]} for c in stub.calls],
-        }
-    return {"runs": runs, "wall_s": wall, "samples": np.concatenate([c["sample"] for c in stub.calls]), "table": tab}
+    return {"other_phases_s": time.perf_counter() - t0, "bem_shapes_by_stage": shapes,
+            "bem_shapes": sum(shapes.values()), "sample": np.concatenate(sample)}
 
 
 def floor(sw: Swimmer, shapes, repeats: int) -> dict:
@@ -146,43 +97,114 @@ def floor(sw: Swimmer, shapes, repeats: int) -> dict:
 
 
 def run(quick: bool = False, log=print, swimmer: Swimmer | None = None, shipped=None) -> dict:
-    """Time the build of the shipped table of ``swimmer`` (default: the paper's three-link body)."""
+    """Build the shipped table of ``swimmer`` (default: the paper's three-link body) serially and on all cores."""
     sw = Swimmer() if swimmer is None else swimmer
     if shipped is None:
         shipped = shipped_table(sw)
     lo, hi = float(shipped.theta1[0]), float(shipped.theta1[-1])
     step = float(shipped.meta["grid"]["step"])
     build_step = QUICK_STEP if quick else step
-    subset = SUBSET_QUICK if quick else SUBSET_FULL
     cores = os.cpu_count() or 1
-    log(f"  shipped grid [{lo:g}, {hi:g}] step {step:g}; timing a build at step {build_step:g}")
-    # quick: a coarse grid without refinement patches (a patch for so coarse a grid exceeds its size limit)
-    res = _stubbed_build(sw, shipped, (lo, hi), build_step, [1, cores], subset, seed=0, patches=not quick)
-    serial, par = res["runs"][1], res["runs"][cores]
-    tab, samples = res["table"], res["samples"]
-    log(f"  serial: {serial['full_table_s']:.1f} s (BEM {serial['bem_estimated_s']:.1f} s for {serial['bem_shapes']} "
-        f"shapes, other {serial['other_phases_s']:.1f} s)")
-    log(f"  {cores} workers: {par['full_table_s']:.1f} s")
-    nfl = FLOOR_SHAPES_QUICK if quick else FLOOR_SHAPES_FULL
-    fl = floor(sw, samples[np.random.default_rng(2).permutation(len(samples))[:nfl]], 3 if quick else 5)
-    log(f"  floor: LU {fl['lu_ms']:.3f} ms (n~{fl['median_unknowns']:g}); entry {fl['entry_ms']:.3f} ms = {fl['ratio']:.1f}x")
+    patches = not quick  # quick: a patch for so coarse a grid exceeds its size limit
+    log(f"  shipped grid [{lo:g}, {hi:g}] step {step:g}; building at step {build_step:g}")
+    prof = _profile(sw, shipped, (lo, hi), build_step, patches)
+    runs, tab = {}, None
+    for w in (1, cores):
+        t0, c0, k0 = time.perf_counter(), time.process_time(), _children_cpu()
+        built = build_table(sw, (lo, hi), build_step, workers=w, progress=False, patches=patches)
+        wall = time.perf_counter() - t0
+        own, workers_cpu = time.process_time() - c0, _children_cpu() - k0
+        tab = tab or built
+        runs[w] = {"workers": w, "full_table_s": wall, "cpu_this_process_s": own, "cpu_workers_s": workers_cpu,
+                   # the wall time on an otherwise idle machine if the workers' CPU time divides evenly
+                   "unloaded_estimate_s": own + workers_cpu / w,
+                   "other_phases_s": prof["other_phases_s"],
+                   "bem_shapes": prof["bem_shapes"], "bem_estimated_s": max(wall - prof["other_phases_s"] / (1 if w == 1 else w), 0.0)}
+        runs[w]["ms_per_valid_shape"] = 1e3 * runs[w]["bem_estimated_s"] / max(prof["bem_shapes"], 1)
+        log(f"  workers={w}: {wall:.1f} s (CPU: this process {own:.1f} s, workers {workers_cpu:.1f} s)")
+    serial, par = runs[1], runs[cores]
     par["speedup"] = serial["full_table_s"] / par["full_table_s"]
+    par["unloaded_speedup_estimate"] = serial["unloaded_estimate_s"] / par["unloaded_estimate_s"]
+    acc = check_accuracy(tab, samples=ACCURACY_SAMPLES_QUICK if quick else ACCURACY_SAMPLES_FULL, workers=cores, progress=False)
+    log(f"  speed-up {par['speedup']:.2f}x; max |dA| / max |A| = {acc['A']['max']:.2e}")
+    nfl = FLOOR_SHAPES_QUICK if quick else FLOOR_SHAPES_FULL
+    samples = prof["sample"]
+    fl = floor(bem_swimmer(sw), samples[np.random.default_rng(2).permutation(len(samples))[:nfl]], 3 if quick else 5)
+    log(f"  floor: LU {fl['lu_ms']:.3f} ms (n~{fl['median_unknowns']:g}); entry {fl['entry_ms']:.3f} ms = {fl['ratio']:.1f}x")
     g = tab.meta["grid"]
     return {
         "grid": {"lo": lo, "hi": hi, "step": build_step, "shipped_step": step, "shape": g["shape"],
                  "points": int(np.prod(g["shape"])), "valid": int(tab.valid.sum()),
                  "patches": len(tab.patches), "computed_nodes": tab.meta["computed_nodes"]},
         "subset": {
-            "per_call": subset,
-            "how": (f"`build_table` ran for real on the {'coarse quick' if quick else 'shipped'} grid "
-                    f"(step {build_step:g}) except the BEM, which was timed on random subsets of {subset // 2} and "
-                    f"{subset} of the shapes each sampling call asked for ({serial['bem_shapes']} shapes in all), serial "
-                    f"and with {cores} workers interleaved on the same shapes, and extrapolated linearly (pool start-up "
-                    "+ cost per shape); everything else is measured (once: those phases run in one process)."),
+            "how": (f"both builds ran for real (`build_table`, workers=1 then {cores}, the same run); the non-BEM phases "
+                    "were measured once more in a build whose BEM was replaced by the shipped spline (serial), and "
+                    "the BEM time is the rest (with all cores: the rest after those phases divided over the workers)."),
         },
+        "profile": {k: v for k, v in prof.items() if k != "sample"},
+        "accuracy": acc,
         "shipped_meta": {k: shipped.meta.get(k) for k in ("build_seconds", "workers", "computed_nodes", "built")},
-        "build_wall_s": res["wall_s"],
+        "build_wall_s": serial["full_table_s"] + par["full_table_s"] + prof["other_phases_s"],
         "serial": serial,
         "parallel": par,
         "floor": fl,
     }
+
+
+def tolerance_study(shapes_per_kind: int = 30, seed: int = 1) -> list[dict]:
+    """Error and time per table entry of the BEM at several tolerances, against tol 1e-12, at random
+    computed base and patch nodes of the shipped three-link table (how ``TABLE_BEM_TOL`` was chosen)."""
+    sw = Swimmer()
+    tab = shipped_table(sw)
+    T = np.stack(np.meshgrid(tab.theta1, tab.theta2, indexing="ij"), -1)
+    rng = np.random.default_rng(seed)
+    base, patch = T[tab.computed], tab.patches[0].theta()[tab.patches[0].computed]
+    sel = np.concatenate([patch[rng.choice(len(patch), shapes_per_kind, replace=False)],
+                          base[rng.choice(len(base), shapes_per_kind, replace=False)]])
+    ref = physics_task(sw.with_(tol=1e-12), sel)
+    scales = [float(np.abs(v[tab.computed]).max()) for v in (tab.A, tab.gamma, tab.metric)]
+    rows = []
+    for tol in (1e-10, 1e-8, 1e-6):
+        s2 = sw.with_(tol=tol)
+        t = median_time(lambda s2=s2: physics_task(s2, sel), repeats=3, min_time=0.0)["median_s"]
+        out = physics_task(s2, sel)
+        err = [float(np.abs(o - r).max() / sc) for o, r, sc in zip(out, ref, scales)]
+        terms = float(np.mean([sum(auto_terms(s2.ellipses(th), tol)) for th in sel]))
+        rows.append({"tol": tol, "ms_per_entry": 1e3 * t / len(sel), "mean_terms": terms,
+                     "A_error": err[0], "gamma_error": err[1], "metric_error": err[2]})
+    return rows
+
+
+def main() -> None:
+    """``python benchmarks/bench_tables.py [--quick] [--profile]``: run (or only profile) and print the results."""
+    import argparse
+    import cProfile
+    import json
+    import pstats
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a coarse grid without patches (the smoke test)")
+    ap.add_argument("--profile", action="store_true", help="only the build with the BEM replaced, under cProfile")
+    ap.add_argument("--tolerance", action="store_true", help="only the BEM tolerance study (error and time per entry)")
+    args = ap.parse_args()
+    if args.tolerance:
+        print(json.dumps(tolerance_study(), indent=1))
+        return
+    if args.profile:
+        sw = Swimmer()
+        shipped = shipped_table(sw)
+        grid = (float(shipped.theta1[0]), float(shipped.theta1[-1]))
+        prof = cProfile.Profile()
+        prof.enable()
+        res = _profile(sw, shipped, grid, QUICK_STEP if args.quick else float(shipped.meta["grid"]["step"]), not args.quick)
+        prof.disable()
+        print(json.dumps({k: v for k, v in res.items() if k != "sample"}, indent=1))
+        pstats.Stats(prof).sort_stats("cumulative").print_stats(12)
+        return
+    res = run(args.quick)
+    print(json.dumps({k: res[k] for k in ("grid", "profile", "serial", "parallel", "floor")}, indent=1, default=float))
+    print("accuracy max |dA| / max |A|:", res["accuracy"]["A"]["max"])
+
+
+if __name__ == "__main__":
+    main()

@@ -126,7 +126,7 @@ def _tables(t: dict) -> list[str]:
         + f": {g['shape'][0]} × {g['shape'][1]} = {g['points']} nodes, {g['valid']} valid, {g['patches']} refinement "
         f"patch(es), {g['computed_nodes']} nodes with BEM physics (A, its exact shape derivatives for γ, and M_r).",
         "",
-        f"**Timed on a subset and extrapolated**: {t['subset']['how']}",
+        f"**How it was measured**: {t['subset']['how']}",
         "",
     ]
     rows = [
@@ -136,9 +136,9 @@ def _tables(t: dict) -> list[str]:
          t["parallel"]["bem_shapes"], t["parallel"]["ms_per_valid_shape"], t["parallel"]["bem_estimated_s"],
          t["parallel"]["full_table_s"]],
     ]
-    lines += _table(["run", "non-BEM phases, measured [s]", "BEM shapes", "ms per BEM shape (wall)",
-                     "BEM, extrapolated [s]", "full build [s]"], rows)
-    lines += ["", f"(This benchmark's own build with the timed subsets took {t['build_wall_s']:.0f} s.)"]
+    lines += _table(["run", "non-BEM phases, measured serially [s]", "BEM shapes", "ms per BEM shape (wall)",
+                     "BEM, the rest [s]", "full build [s]"], rows)
+    lines += ["", f"(This benchmark's builds took {t['build_wall_s']:.0f} s in all.)"]
     fl = t["floor"]
     lines += [
         "",
@@ -260,7 +260,7 @@ def summary(res: dict) -> list[str]:
         t = res["tables"]
         q = " (quick grid)" if t["grid"]["step"] != t["grid"]["shipped_step"] else ""
         out.append(f"- **Table build**{q}: {t['serial']['full_table_s']:.0f} s serial, {t['parallel']['full_table_s']:.0f} s "
-                   f"with {t['parallel']['workers']} workers (extrapolated from timed subsets of the BEM samples, "
+                   f"with {t['parallel']['workers']} workers (real builds from scratch, "
                    f"{t['serial']['bem_shapes']} BEM shapes); one table entry costs {t['floor']['ratio']:.1f}× one dense "
                    f"LU of the BEM's size ({t['floor']['lu_ms']:.2f} ms).")
     if "optimizer" in res:

@@ -29,6 +29,8 @@ _API: dict[str, str] = {
     "write_gait": "gaitopt.io.gaitfile",
     "read_gait_csv": "gaitopt.io.gaitfile",
     "read_gait_npz": "gaitopt.io.gaitfile",
+    "read_sysplotter": "gaitopt.io.sysplotter",
+    "write_sysplotter": "gaitopt.io.sysplotter",
     # -- physics: bodies, BEM added mass, connection and curvature, motion --------------------
     "Ellipse": "gaitopt.physics.geometry",
     "added_mass": "gaitopt.physics.bem",

@@ -1,13 +1,16 @@
-"""What every command shares: the one-line-error parser, the swimmer options and argument types."""
+"""What every command shares: the one-line-error parser, the swimmer options, argument types and the output check."""
 
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Iterator
 from contextlib import contextmanager
+from importlib import import_module
+from pathlib import Path
 
 from gaitopt.errors import UserError
+from gaitopt.io.atomic import check_output_dir
+from gaitopt.io.expressions import ExpressionError, evaluate_constant
 from gaitopt.physics.swimmer import Swimmer
 
 
@@ -36,17 +39,76 @@ def add_swimmer_args(p: argparse.ArgumentParser, defaults: bool = True) -> None:
 
 
 def swimmer_from_args(args: argparse.Namespace) -> Swimmer:
-    """The :class:`~gaitopt.physics.swimmer.Swimmer` of the options of :func:`add_swimmer_args`."""
-    try:
-        return Swimmer(
-            links=args.links,
-            semi_major=args.semi_major,
-            aspect_ratio=args.aspect_ratio,
-            hinge_gap=args.hinge_gap,
-            hydrodynamics="decoupled" if args.decoupled else "coupled",
-        )
-    except ValueError as err:
-        raise UserError(str(err)) from None
+    """The :class:`~gaitopt.physics.swimmer.Swimmer` of the options of :func:`add_swimmer_args`; a bad value
+    is a one-line error naming its option.
+
+    Examples
+    --------
+    >>> bad = argparse.Namespace(links=3, semi_major=1e-300, aspect_ratio=10.0, hinge_gap=2.0, decoupled=True)
+    >>> try:
+    ...     swimmer_from_args(bad)
+    ... except UserError as err:
+    ...     print(err)
+    --semi-major = 1e-300: a finite number in [0.001, 1000] is allowed
+    """
+    with flag_errors(SWIMMER_FLAGS):
+        try:
+            return Swimmer(
+                links=args.links,
+                semi_major=args.semi_major,
+                aspect_ratio=args.aspect_ratio,
+                hinge_gap=args.hinge_gap,
+                hydrodynamics="decoupled" if args.decoupled else "coupled",
+            )
+        except ValueError as err:
+            raise UserError(str(err)) from None
+
+
+#: the options of :func:`add_swimmer_args` by the :class:`~gaitopt.physics.swimmer.Swimmer` parameter they set
+SWIMMER_FLAGS = {"links": "--links", "semi_major": "--semi-major", "aspect_ratio": "--aspect-ratio", "hinge_gap": "--hinge-gap"}
+
+
+def output_folder(value: str | None, default: str | Path) -> Path:
+    """The output folder of a command: ``--out`` ``value`` or ``default``, checked before anything is computed.
+
+    An existing file, a path below a regular file or a place that cannot be written is a one-line
+    :class:`UserError` naming ``--out`` (:func:`gaitopt.io.atomic.check_output_dir`).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> output_folder(None, d + "/demo") == Path(d) / "demo", output_folder(d + "/x", "unused").name
+    (True, 'x')
+    """
+    return check_output_dir(Path(value) if value is not None else Path(default), "--out" if value is not None else "output folder")
+
+
+def add_no_build_arg(p: argparse.ArgumentParser) -> None:
+    """``--no-build``: refuse with a one-line error (exit 2) where a command would build a missing
+    table (:func:`gaitopt.surrogate.store.builds_allowed`; :func:`gaitopt.cli.main` applies it
+    through :func:`build_policy`)."""
+    p.add_argument("--no-build", action="store_true",
+                   help="refuse (one line, exit 2) instead of building a table for a body with no shipped or cached one")
+
+
+@contextmanager
+def build_policy(args: argparse.Namespace) -> Iterator[None]:
+    """Run a command with table builds refused if it was given ``--no-build`` (:func:`add_no_build_arg`).
+
+    The table store is loaded only then, so that commands stay quick to start.
+
+    Examples
+    --------
+    >>> with build_policy(argparse.Namespace()):
+    ...     pass
+    """
+    if not getattr(args, "no_build", False):
+        yield
+        return
+    store = import_module("gaitopt.surrogate.store")
+    with store.builds_allowed(False):
+        yield
 
 
 def positive_int(text: str) -> int:
@@ -67,20 +129,19 @@ def positive_int(text: str) -> int:
 
 
 def finite_float(text: str) -> float:
-    """argparse type: a finite number.
+    """argparse type: a finite number or constant expression, as in problem files (``pi/3``, ``1e-3``).
+
+    Evaluated by the one bounded evaluator (:func:`gaitopt.io.expressions.evaluate_constant`).
 
     Examples
     --------
-    >>> finite_float("1e-3")
-    0.001
+    >>> finite_float("1e-3"), finite_float("pi/2")
+    (0.001, 1.5707963267948966)
     """
     try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r}: a finite number is allowed")
-    return v
+        return evaluate_constant(text, "value")
+    except ExpressionError as err:
+        raise argparse.ArgumentTypeError(str(err).removeprefix("value = ")) from None
 
 
 @contextmanager

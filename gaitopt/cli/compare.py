@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitopt.cli.common import flag_errors, positive_int
+from gaitopt.cli.common import add_no_build_arg, flag_errors, output_folder, positive_int
 from gaitopt.inspection.compare import NotConverged, compare_problem
+from gaitopt.io.shipped import resolve_problem
 from gaitopt.optimal.problem import load_problem
 
 #: the option of each parameter of :func:`~gaitopt.inspection.compare.compare_problem` named by its errors
@@ -29,6 +30,7 @@ def register(sub) -> None:
     p.add_argument("--out", help="output folder (default results/compare_<problem name>/)")
     p.add_argument("--starts", type=positive_int, help="multistart loops besides the inspection seed (default: solver.starts)")
     p.add_argument("--workers", type=positive_int, help="worker processes (default: min(starts, CPUs))")
+    add_no_build_arg(p)
     p.add_argument("--centre", "--center", nargs=2, type=float, default=None, metavar=("TH1", "TH2"),
                    help="centre of the inspection circle for rotations (default -1.5 1.5)")
     p.add_argument("--verbose", action="store_true", help="show IPOPT's raw output")
@@ -37,8 +39,8 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compare, print both gaits' poses and costs; exit 1 if not converged, 3 if the optimum costs more."""
-    problem = load_problem(args.problem)
-    out = Path(args.out) if args.out else Path("results") / f"compare_{problem.name}"
+    problem = load_problem(resolve_problem(args.problem))
+    out = output_folder(args.out, Path("results") / f"compare_{problem.name}")
     try:
         with flag_errors(FLAGS):
             res = compare_problem(problem, out, starts=args.starts, workers=args.workers, verbose=args.verbose,

@@ -24,8 +24,8 @@ def run(args: argparse.Namespace) -> int:
     """Print ``A(theta)`` (eq. 2.9) and the curvature (eq. 4.2) at ``args.theta`` (or JSON)."""
     sw = swimmer_from_args(args)
     th = np.array(args.theta, dtype=float)
-    if not np.all(np.isfinite(th)):
-        raise UserError(f"--theta: {args.theta!r}: two finite angles in radians are allowed")
+    if not np.all(np.abs(th) <= np.pi):  # also rejects nan
+        raise UserError(f"--theta: {args.theta!r}: two angles in [-pi, pi] radians are allowed")
     A = sw.connection(th)
     gamma = sw.curvature(th)
     out = {"theta": th.tolist(), "A": A.tolist(), "curvature": gamma.tolist()}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from gaitopt.cli.common import add_no_build_arg, output_folder
 from gaitopt.errors import UserError
 from gaitopt.reproduce.report import run as run_report
 from gaitopt.reproduce.settings import GRID_RANGE
@@ -18,21 +19,16 @@ def register(sub) -> None:
     p.add_argument("--grid", type=int, default=None,
                    help="points per axis of maps sampled on the fly (default 13 with --quick, 59 for the decoupled maps)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_no_build_arg(p)
     p.set_defaults(func=run)
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    """The flags' errors, before anything is written: ``--grid`` out of range, ``--out`` not a usable directory."""
+    """The flags' errors, before anything is computed: ``--grid`` out of range, ``--out`` not a usable folder."""
     lo, hi = GRID_RANGE
     if args.grid is not None and not (lo <= args.grid <= hi):
         raise UserError(f"--grid: {args.grid!r}: an integer number of points per axis in [{lo}, {hi}] is allowed")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out: {str(out)!r} is an existing file; a directory (created if missing) is required")
-    try:
-        (out / "report").mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise UserError(f"--out: {str(out)!r}: cannot create the directory ({err.strerror})") from None
+    output_folder(args.out, "results")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -2,7 +2,11 @@
 
 Exit statuses: 0 solved and verified; 1 no start converged (IPOPT's status explained in one
 line, nothing written); 2 bad input; 3 solved but the BEM re-simulation misses the target or
-the clearance (files written, marked failed in gait.json).
+the clearance (files written, marked failed in gait.json: ``verification.passed`` false and its
+``failed_reason``; a clearance dip left after the refinement names the change that fixes it),
+or the target is not reachable within the bounds: links still overlap with the clearance
+enforced (:mod:`gaitopt.optimal.feasibility`; the largest reachable target found and the
+limiting bounds are named in one line, nothing written).
 """
 
 from __future__ import annotations
@@ -12,9 +16,10 @@ import sys
 import time
 from pathlib import Path
 
-from gaitopt.cli.common import positive_int
-from gaitopt.errors import UserError
-from gaitopt.optimal.multistart import solve_problem
+from gaitopt.cli.common import add_no_build_arg, output_folder, positive_int
+from gaitopt.io.shipped import resolve_problem
+from gaitopt.optimal.feasibility import REACH_STEPS, clearance_hint, reachable, unreachable_message
+from gaitopt.optimal.multistart import solution_from_raw, solve_problem
 from gaitopt.optimal.problem import load_problem
 from gaitopt.surrogate.store import surrogate_for
 
@@ -27,20 +32,19 @@ def register(sub) -> None:
         description="Solve a gait problem (problems/*.toml), re-simulate it with the direct BEM connection and "
         "write gait.csv/json/npz/mat/png and ipopt.log. Exit 0 ok, 1 not converged, 2 bad input, 3 verification failed.",
     )
-    p.add_argument("problem", help="problem file (TOML), e.g. problems/rotate_pi4.toml")
+    p.add_argument("problem", help="problem file (TOML), e.g. problems/rotate_pi4.toml, or a shipped name (gaitopt problems)")
     p.add_argument("--out", help="output folder (default results/<problem name>/)")
     p.add_argument("--verbose", action="store_true", help="show IPOPT's raw output")
     p.add_argument("--starts", type=positive_int, help="number of multistart loops (default: solver.starts)")
     p.add_argument("--workers", type=positive_int, help="worker processes (default: min(starts, CPUs))")
+    add_no_build_arg(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Solve, verify, print the summary, export; the exit status (see the module docstring)."""
-    problem = load_problem(args.problem)
-    out = Path(args.out) if args.out else Path("results") / problem.name
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {args.out}: not a folder")
+    problem = load_problem(resolve_problem(args.problem))
+    out = output_folder(args.out, Path("results") / problem.name)  # checked before any computation
     t0 = time.perf_counter()
     surrogate = surrogate_for(problem.swimmer)
     t_table = time.perf_counter() - t0
@@ -49,13 +53,20 @@ def run(args: argparse.Namespace) -> int:
     if not sol.success:
         print(f"gaitopt: {problem.name}: no start converged: {sol.status}: {sol.explanation}", file=sys.stderr)
         return 1
+    if sol.feasibility["exact_gap"] < 0.0:  # links still overlap with the clearance enforced (solve_problem)
+        print(f"{problem.name}: links still overlap with the clearance enforced: searching the largest reachable "
+              f"fraction of the target (bisection, {REACH_STEPS} warm-started steps)")
+        fraction, best = reachable(sol, solution_from_raw)
+        print(f"gaitopt: {unreachable_message(sol, fraction, best)}; nothing written", file=sys.stderr)
+        return 3
     sol.timings["table_s"] = t_table
     sol.verify()
     print(sol.summary())
     paths = sol.export(out)
     print(f"wrote {', '.join(p.name for p in paths.values())} to {out}/")
     if not sol.passed:
-        print(f"gaitopt: {problem.name}: the BEM re-simulation misses the target or the clearance (see {out}/gait.json)",
-              file=sys.stderr)
+        hint = "" if sol.feasibility["held"] else f"; {clearance_hint(sol)}"  # which problem-file change fixes it
+        print(f"gaitopt: {problem.name}: verification failed: {sol.failed_reason()}{hint} (the files are marked "
+              f"failed in {out}/gait.json)", file=sys.stderr)
         return 3
     return 0

@@ -6,7 +6,9 @@ import argparse
 import math
 from pathlib import Path
 
+from gaitopt.cli.common import add_no_build_arg, output_folder
 from gaitopt.errors import UserError
+from gaitopt.io.shipped import resolve_problem
 from gaitopt.physics.swimmer import InvalidShapeError
 from gaitopt.tracking.problem import TrackProblem, load_track_problem
 from gaitopt.tracking.runner import problem_surrogate, solve_track, sweep_limits, write_limits, write_outputs
@@ -21,6 +23,7 @@ def register(sub) -> None:
     p.add_argument("--weight", type=float, help="override track.optimal.weight (the tracking term's weight)")
     p.add_argument("--summary-only", action="store_true", help="write tracking.json only")
     p.add_argument("--quiet", action="store_true", help="only the summary lines")
+    add_no_build_arg(p)
     p.add_argument("--sweep", metavar="SCALES", help="instead: the adiabatic method's error on the path scaled by "
                    "each factor (comma-separated), written to limits.csv/json/png")
     p.add_argument("--sweep-model", choices=("surrogate", "bem"), default="surrogate",
@@ -59,8 +62,8 @@ def run_sweep(args: argparse.Namespace, problem: TrackProblem, out_dir: Path, sa
 
 def run(args: argparse.Namespace) -> int:
     """Run ``gaitopt track``: solve the problem's methods and write the outputs (or the ``--sweep``)."""
-    problem = load_track_problem(args.problem)
-    out_dir = Path(args.out) if args.out else Path("results") / problem.name
+    problem = load_track_problem(resolve_problem(args.problem))
+    out_dir = output_folder(args.out, Path("results") / problem.name)
     if args.no_animation:
         problem.animate = False
     if args.weight is not None:

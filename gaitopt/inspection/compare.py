@@ -34,7 +34,7 @@ from gaitopt.inspection.design import circle_rotation_gait, rotation_gait_from_s
 from gaitopt.inspection.loops import LoopGait
 from gaitopt.inspection.report import simulate_gait
 from gaitopt.inspection.stokes import enclosed_curvatures
-from gaitopt.io.atomic import write_json, write_text, write_with
+from gaitopt.io.atomic import check_output_dir, output_set, write_json, write_text, write_with
 from gaitopt.io.gaitfile import Gait, write_gait
 from gaitopt.optimal.multistart import solve_problem
 from gaitopt.optimal.objectives import gait_costs
@@ -180,8 +180,9 @@ def compare_problem(problem: Problem, out_dir: str | Path, surrogate=None, start
                     progress: Callable[[str], None] | None = print) -> dict:
     """Solve ``problem``, design its inspection gait, compare them and write the outputs.
 
-    Returns the ``comparison.json`` dictionary.  Nothing is written until both gaits are
-    computed; every file is written atomically.
+    Returns the ``comparison.json`` dictionary.  ``out_dir`` is checked first; nothing is written
+    until both gaits are computed, and the files form one output set
+    (:func:`gaitopt.io.atomic.output_set`).
 
     Examples
     --------
@@ -193,10 +194,8 @@ def compare_problem(problem: Problem, out_dir: str | Path, surrogate=None, start
     say = progress or (lambda s: None)
     t0 = time.perf_counter()
     sw = problem.swimmer
+    out = check_output_dir(out_dir, "out_dir")
     sur = surrogate_for(sw) if surrogate is None else surrogate
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"out_dir {out}: not a folder")
 
     # 1. the inspection gait, simulated with the direct BEM on the problem's fine grid
     n = problem.verify.samples
@@ -207,39 +206,41 @@ def compare_problem(problem: Problem, out_dir: str | Path, surrogate=None, start
         f"{problem.objective} cost {insp_costs[problem.objective]:.6g}")
     # 2. the optimal gait, seeded with the inspection gait too
     sol = _solve_optimal(problem, sur, insp, starts, workers, verbose, progress)
-    # 3. everything is computed: write
-    paths_opt = sol.export(out / "optimal")
-    paths_insp = _write_inspection(out / "inspection", problem, sur, insp, insp_gait, insp_costs)
-    bem_opt = Gait(sol.gait.t, sol.gait.theta, sol.gait.dtheta, sol.bem_poses)
-    G_opt = _gait_summary(
-        bem_opt, sol.costs, sw, sur, paths_opt["csv"],
-        {"objective_value_nlp": sol.objective, "status": sol.status, "passed": sol.passed,
-         "target_errors": sol.errors, "best_start": sol.best_start, "best_start_label": sol.label,
-         "inspection_seed": sol.starts[0] if sol.starts else {}, "local_minima": len(sol.local_minima)},
-        problem.verify.clearance_tol,
-    )
-    G_insp = _gait_summary(
-        insp_gait, insp_costs, sw, sur, paths_insp["csv"],
-        {"kind": insp.kind, "params": insp.params, "target_errors": sol.target_errors(insp_gait.poses[-1])},
-        problem.verify.clearance_tol,
-    )
-    obj = problem.objective
-    result = {
-        "problem": problem.name,
-        "source": problem.source,
-        "objective": obj,
-        "swimmer": sw.as_dict(),
-        "target": problem.target.as_dict(),
-        "optimal": G_opt,
-        "inspection": G_insp,
-        **_cost_check(G_opt, G_insp, obj),
-        "command": "gaitopt " + " ".join(sys.argv[1:]) if sys.argv and "gaitopt" in sys.argv[0] else None,
-        "wall_s": time.perf_counter() - t0,
-    }
-    fig = figure_png(comparison_figure(problem, sur, sol.gait.theta, insp_gait.theta, result))
-    write_json(out / "comparison.json", result)
-    write_text(out / "comparison.md", comparison_markdown(result))
-    write_with(out / "comparison.png", lambda tmp: tmp.write_bytes(fig))
+    # 3. everything is computed: write, as one output set (previous or new, never a mix)
+    with output_set(out, "out_dir") as stage:
+        paths_opt = {k: out / "optimal" / p.name for k, p in sol.export(stage / "optimal").items()}
+        paths_insp = {k: out / "inspection" / p.name
+                      for k, p in _write_inspection(stage / "inspection", problem, sur, insp, insp_gait, insp_costs).items()}
+        bem_opt = Gait(sol.gait.t, sol.gait.theta, sol.gait.dtheta, sol.bem_poses)
+        G_opt = _gait_summary(
+            bem_opt, sol.costs, sw, sur, paths_opt["csv"],
+            {"objective_value_nlp": sol.objective, "status": sol.status, "passed": sol.passed,
+             "target_errors": sol.errors, "best_start": sol.best_start, "best_start_label": sol.label,
+             "inspection_seed": sol.starts[0] if sol.starts else {}, "local_minima": len(sol.local_minima)},
+            problem.verify.clearance_tol,
+        )
+        G_insp = _gait_summary(
+            insp_gait, insp_costs, sw, sur, paths_insp["csv"],
+            {"kind": insp.kind, "params": insp.params, "target_errors": sol.target_errors(insp_gait.poses[-1])},
+            problem.verify.clearance_tol,
+        )
+        obj = problem.objective
+        result = {
+            "problem": problem.name,
+            "source": problem.source,
+            "objective": obj,
+            "swimmer": sw.as_dict(),
+            "target": problem.target.as_dict(),
+            "optimal": G_opt,
+            "inspection": G_insp,
+            **_cost_check(G_opt, G_insp, obj),
+            "command": "gaitopt " + " ".join(sys.argv[1:]) if sys.argv and "gaitopt" in sys.argv[0] else None,
+            "wall_s": time.perf_counter() - t0,
+        }
+        fig = figure_png(comparison_figure(problem, sur, sol.gait.theta, insp_gait.theta, result))
+        write_json(stage / "comparison.json", result)
+        write_text(stage / "comparison.md", comparison_markdown(result))
+        write_with(stage / "comparison.png", lambda tmp: tmp.write_bytes(fig))
     if result["cost_check"] == "FAILED":
         say(f"WARNING: the optimum costs more than the inspection gait under its own objective ({obj}): "
             f"{G_opt['cost'][obj]:.6g} > {G_insp['cost'][obj]:.6g}, although both meet the target")

@@ -18,7 +18,7 @@ import numpy as np
 from gaitopt.errors import UserError
 from gaitopt.inspection.design import sideways_gait, zero_curvature_points
 from gaitopt.inspection.loops import LoopGait
-from gaitopt.io.atomic import write_json, write_text, write_with
+from gaitopt.io.atomic import output_set, write_json, write_text, write_with
 from gaitopt.io.gaitfile import Gait, write_gait
 from gaitopt.optimal.objectives import gait_costs
 from gaitopt.physics.motion import simulate
@@ -72,7 +72,8 @@ def gait_report(swimmer: Swimmer, g: LoopGait, gait: Gait, surrogate=None) -> di
 def export_gait(out_dir: str | Path, swimmer: Swimmer, g: LoopGait, gait: Gait, surrogate, extra: dict | None = None) -> dict:
     """Write ``gait.csv/json/npz/mat/png`` into ``out_dir`` like ``gaitopt solve``; return the report.
 
-    Everything (report, figure) is computed before the first file is written, each atomically.
+    Everything (report, figure) is computed before the first file is written; the files form one
+    output set (:func:`gaitopt.io.atomic.output_set`): previous set or new set, never a mix.
     """
     report = gait_report(swimmer, g, gait, surrogate)
     info = {"source": "inspection", "swimmer": swimmer.as_dict(), "design": g.design, **report, **(extra or {})}
@@ -80,10 +81,11 @@ def export_gait(out_dir: str | Path, swimmer: Swimmer, g: LoopGait, gait: Gait, 
     x, y, b = report["achieved_bem"]
     title = f"inspection gait ({g.kind}): final pose (BEM) {x:.4g}, {y:.4g}, {b:.4g}"
     png = figure_png(gait_figure(gait, swimmer, surrogate, title=title, component=comp))
-    paths = write_gait(out_dir, gait, info)
-    paths["png"] = Path(out_dir) / "gait.png"
-    write_with(paths["png"], lambda tmp: tmp.write_bytes(png))
-    return {"paths": {k: str(v) for k, v in paths.items()}, **report}
+    with output_set(out_dir) as stage:
+        paths = write_gait(stage, gait, info)
+        paths["png"] = stage / "gait.png"
+        write_with(paths["png"], lambda tmp: tmp.write_bytes(png))
+    return {"paths": {k: str(Path(out_dir) / v.name) for k, v in paths.items()}, **report}
 
 
 def sideways_scaling(swimmer: Swimmer, surrogate, distances, point: int | None = None) -> list[dict]:

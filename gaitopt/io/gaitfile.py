@@ -10,14 +10,15 @@ the other columns).  Used by ``gaitopt solve``, ``inspect`` and ``track``.
 from __future__ import annotations
 
 import io
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from gaitopt.errors import UserError
-from gaitopt.io.atomic import write_json, write_text, write_with
+from gaitopt.errors import UserError, shown
+from gaitopt.io.atomic import check_set_member, write_json, write_text, write_with
 
 CSV_COLUMNS = ("t", "theta1", "theta2", "dtheta1", "dtheta2", "x", "y", "beta")
 
@@ -123,6 +124,7 @@ def read_gait_npz(path: str | Path) -> Gait:
     >>> read_gait_npz(write_gait(tempfile.mkdtemp(), g, {})["npz"]).poses[-1].tolist()
     [1.0, 2.0, 3.0]
     """
+    check_set_member(path)
     with np.load(path) as d:
         return Gait(d["t"], d["theta"], d["dtheta"], d["poses"])
 
@@ -131,8 +133,9 @@ def read_gait_csv(path: str | Path) -> tuple[NDArray, NDArray]:
     """Read the ``t, theta1, theta2`` columns of a CSV with a header (other columns ignored).
 
     Returns ``t`` (n,) and ``theta`` (n, 2).  Raises :class:`~gaitopt.errors.UserError` (naming
-    the file) when the file is missing, lacks a column, is not numeric, has fewer than 4 rows,
-    holds non-finite values or ``t`` does not increase strictly.
+    the file) when the file is missing, lacks a column, is not numeric, has no or fewer than 4
+    data rows, holds non-finite values, ``t`` does not increase strictly, or it belongs to an
+    incomplete output set (:func:`gaitopt.io.atomic.check_set_member`).
 
     Examples
     --------
@@ -145,28 +148,49 @@ def read_gait_csv(path: str | Path) -> tuple[NDArray, NDArray]:
     p = Path(path)
     if not p.is_file():
         raise UserError(f"{path}: no such file")
+    check_set_member(p)
     try:
         with p.open() as f:
             header = f.readline().strip()
         names = [h.strip() for h in header.split(",")]
         missing = [c for c in ("t", "theta1", "theta2") if c not in names]
         if missing:
-            raise UserError(f"{path}: header {header!r} lacks column(s) {', '.join(missing)}; required: t,theta1,theta2")
-        data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+            raise UserError(f"{path}: header {shown(header)} lacks column(s) {', '.join(missing)}; required: t,theta1,theta2")
+        with warnings.catch_warnings():  # numpy's "input contained no data": handled below, not leaked
+            warnings.simplefilter("ignore")
+            data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
     except UserError:
         raise
     except (ValueError, OSError) as err:
-        raise UserError(f"{path}: cannot read numeric CSV data ({err})") from None
+        raise UserError(f"{path}: cannot read numeric CSV data ({shown(str(err))})") from None
+    if data.size == 0:
+        raise UserError(f"{path}: no data rows below the header; at least 4 samples are required")
     if data.shape[1] != len(names):
         raise UserError(f"{path}: rows have {data.shape[1]} values but the header names {len(names)} columns")
     t = data[:, names.index("t")]
     th = data[:, [names.index("theta1"), names.index("theta2")]]
+    check_shape_samples(t, th, str(path), ("theta1", "theta2"))
+    return t, th
+
+
+def check_shape_samples(t: NDArray, theta: NDArray, where: str, names: tuple[str, str] = ("theta1", "theta2")) -> None:
+    """One-line :class:`~gaitopt.errors.UserError` unless ``theta`` is (len(t), 2), there are at least 4
+    samples, all finite, and ``t`` increases strictly (``where`` names the file, ``names`` the angle columns).
+
+    Examples
+    --------
+    >>> check_shape_samples(np.array([0.0, 1.0, 1.0, 2.0]), np.zeros((4, 2)), "g.csv")
+    Traceback (most recent call last):
+    ...
+    gaitopt.errors.UserError: g.csv: t is not strictly increasing at sample 3 (t = 1.0); t must increase
+    """
+    if theta.ndim != 2 or theta.shape != (t.size, 2):
+        raise UserError(f"{where}: shapes of shape {theta.shape} for {t.size} times; ({t.size}, 2) is required")
     if t.size < 4:
-        raise UserError(f"{path}: t has {t.size} rows; at least 4 samples are required")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(th))):
-        raise UserError(f"{path}: non-finite values in t, theta1 or theta2; finite numbers are required")
+        raise UserError(f"{where}: {t.size} samples; at least 4 are required")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(theta))):
+        raise UserError(f"{where}: non-finite values in t, {names[0]} or {names[1]}; finite numbers are required")
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
         i = int(bad[0]) + 2
-        raise UserError(f"{path}: column t is not strictly increasing at data row {i} (t = {float(t[i - 1])!r}); t must increase")
-    return t, th
+        raise UserError(f"{where}: t is not strictly increasing at sample {i} (t = {float(t[i - 1])!r}); t must increase")

@@ -3,7 +3,8 @@
 :func:`read_toml` parses a file (a missing file or a syntax error is a one-line
 :class:`~gaitopt.errors.UserError`); :class:`SectionReader` gives typed, validated access to one
 table and rejects the keys nobody asked for, with messages ``FILE: KEY = VALUE: what is allowed``;
-:func:`parse_number` reads TOML numbers and short ``pi`` expressions (``"pi/4"``, ``"-2*pi"``).
+:func:`parse_number` reads TOML numbers and constant expressions (``"pi/4"``, ``"-2*pi"``) with the
+bounded evaluator of :mod:`gaitopt.io.expressions`.
 """
 
 from __future__ import annotations
@@ -15,35 +16,40 @@ from pathlib import Path
 from typing import Any
 
 from gaitopt.errors import UserError, config_error
+from gaitopt.io.expressions import ExpressionError, evaluate_constant
+
+#: a problem's ``name``: one folder name below results/ (no separators, not ``.``/``..``, not hidden)
+OUTPUT_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}\Z")
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-_PI = re.compile(r"^\s*([+-]?)\s*(\d+(?:\.\d*)?|\.\d+)?\s*\*?\s*pi\s*(?:/\s*(\d+(?:\.\d*)?))?\s*$")
-
 
 def parse_number(value: Any) -> float | None:
-    """A float from a TOML number or a ``pi`` expression string; None if it is neither.
+    """A float from a TOML number or a constant expression string; None if it is neither.
+
+    Strings are evaluated by the one bounded evaluator (:func:`gaitopt.io.expressions.evaluate_constant`):
+    ``"pi/4"``, ``"-2*pi"``, ``"0.5pi"``, ``"2*pi/3"``, ``"sqrt(2)/2"``; a string that is not a
+    finite constant expression gives None (the caller names the key and what is allowed).
 
     Examples
     --------
     >>> parse_number("pi/4") == math.pi / 4, parse_number("-2*pi") == -2 * math.pi, parse_number(0.5)
     (True, True, 0.5)
+    >>> parse_number("9**9**9") is None, parse_number("pie") is None
+    (True, True)
     """
     if isinstance(value, bool):
         return None
     if isinstance(value, (int, float)):
         return float(value)
     if isinstance(value, str):
-        m = _PI.match(value)
-        if m:
-            sign = -1.0 if m.group(1) == "-" else 1.0
-            factor = float(m.group(2)) if m.group(2) else 1.0
-            divisor = float(m.group(3)) if m.group(3) else 1.0
-            if divisor > 0:
-                return sign * factor * math.pi / divisor
+        try:
+            return evaluate_constant(value)
+        except ExpressionError:
+            return None
     return None
 
 
@@ -171,6 +177,27 @@ class SectionReader:
             raise self.error(name, value, allowed or "a string is allowed")
         return value
 
+    def output_name(self, name: str, default: str) -> str:
+        """A name that becomes one folder below ``results/``: :data:`OUTPUT_NAME` (no path separators,
+        not ``.`` or ``..``, not hidden, at most 100 characters); ``default`` (the file's stem) is
+        checked too.
+
+        Examples
+        --------
+        >>> SectionReader({"name": "turn_30"}, "p.toml").output_name("name", "p")
+        'turn_30'
+        >>> SectionReader({"name": ".."}, "p.toml").output_name("name", "p")
+        Traceback (most recent call last):
+        ...
+        gaitopt.errors.UserError: p.toml: name = '..': letters, digits, '_', '-' and '.' (not first), ...
+        """
+        allowed = ("letters, digits, '_', '-' and '.' (not first), at most 100 characters, are allowed "
+                   "(one folder name: the output folder results/<name>)")
+        if name not in self.table and not OUTPUT_NAME.match(default):
+            self._seen.add(name)
+            raise self.error(name, default, f"the default (the file's name) is not usable: set name; {allowed}")
+        return self.string(name, default, OUTPUT_NAME, allowed)
+
     def pair(self, name: str, lo: float, hi: float) -> tuple[float, float] | None:
         """An optional pair of numbers ``[a, b]`` with entries in ``[lo, hi]``."""
         if name not in self.table:
@@ -219,15 +246,35 @@ def _range(lo=None, hi=None, lo_open=False, hi_open=False) -> str:
     return f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'} is allowed"
 
 
+#: largest problem file read (bytes)
+MAX_FILE_BYTES = 10_000_000
+
+
 def read_toml(path: str | Path) -> dict:
-    """Parse a TOML file; a missing file or a syntax error is a one-line :class:`UserError`."""
+    """Parse a TOML file; a missing, unreadable, oversized (:data:`MAX_FILE_BYTES`) or too deeply
+    nested file, or a syntax error, is a one-line :class:`UserError`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> f = Path(tempfile.mkdtemp()) / "deep.toml"
+    >>> _ = f.write_text("a = " + "[" * 100000 + "]" * 100000)
+    >>> read_toml(f)
+    Traceback (most recent call last):
+    ...
+    gaitopt.errors.UserError: ...deep.toml: arrays or tables nested too deeply to read (a problem file needs a few levels)
+    """
     p = Path(path)
     if not p.is_file():
         raise UserError(f"{path}: no such problem file")
     try:
+        if p.stat().st_size > MAX_FILE_BYTES:
+            raise UserError(f"{path}: {p.stat().st_size} bytes; a problem file of at most {MAX_FILE_BYTES} bytes is allowed")
         with p.open("rb") as f:
             return tomllib.load(f)
     except tomllib.TOMLDecodeError as err:
         raise UserError(f"{path}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise UserError(f"{path}: arrays or tables nested too deeply to read (a problem file needs a few levels)") from None
     except (OSError, UnicodeDecodeError) as err:
         raise UserError(f"{path}: cannot read: {err}") from None

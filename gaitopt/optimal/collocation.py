@@ -203,15 +203,19 @@ class DirectCollocation:
         return X[:, [(k + 1) * (self.d + 1) for k in range(self.n - 1)]] - ends[:, : self.n - 1]
 
     # -- solver ---------------------------------------------------------------------------------
-    def build_solver(self, name: str, nlp: dict, ipopt: Mapping, passthrough: Mapping | None = None) -> None:
+    def build_solver(self, name: str, nlp: dict, ipopt: Mapping, passthrough: Mapping | None = None,
+                     options: Mapping | None = None) -> None:
         """``nlpsol`` with :data:`IPOPT_DEFAULTS`, then ``ipopt``, then the ``passthrough`` options.
+
+        ``options``: further ``nlpsol`` options (e.g. the derivative functions ``grad_f``, ``jac_g``,
+        ``hess_lag``).
 
         Sets :attr:`solver` and ``timings["nlpsol_s"]``.  Check pass-through options from a file
         with :func:`gaitopt.optimal.ipopt.check_ipopt_options` first (CasADi's own errors do not name the file's key).
         """
         t0 = time.perf_counter()
         opts = {**IPOPT_DEFAULTS, **ipopt, **(passthrough or {})}
-        self.solver = ca.nlpsol(name, "ipopt", nlp, {"print_time": False, "ipopt": opts})
+        self.solver = ca.nlpsol(name, "ipopt", nlp, {"print_time": False, **(options or {}), "ipopt": opts})
         self.timings["nlpsol_s"] = time.perf_counter() - t0
 
     def solve_nlp(self, args: dict, capture: bool = True) -> dict:

@@ -11,18 +11,22 @@ one place where an NLP result becomes a :class:`~gaitopt.optimal.solution.Soluti
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing as mp
 import os
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from gaitopt.io.atomic import write_text
-from gaitopt.optimal.guesses import initial_loops
+from gaitopt.optimal.feasibility import enforce_clearance
+from gaitopt.optimal.guesses import ShapeGuess, initial_loops, mirrored
 from gaitopt.optimal.ipopt import explain_status
 from gaitopt.optimal.nlp import GaitOCP
 from gaitopt.optimal.problem import Problem, Target
@@ -31,15 +35,50 @@ from gaitopt.surrogate.store import surrogate_for
 
 _WORKER: dict = {}
 
+#: Linux prctl option: the signal a process receives when its parent dies
+PR_SET_PDEATHSIG = 1
 
-def _worker_init(problem: Problem, surrogate) -> None:
+
+def die_with_parent(parent: int, poll_s: float = 1.0) -> None:
+    """Make this (worker) process exit when the process ``parent`` dies, even by ``kill -9``.
+
+    On Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill it; everywhere a daemon
+    thread also polls ``os.getppid()`` every ``poll_s`` seconds and exits when the parent changed.
+
+    Examples
+    --------
+    >>> die_with_parent(os.getppid())  # doctest: +SKIP
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    if os.getppid() != parent:  # the parent died before the prctl
+        os._exit(1)
+    threading.Thread(target=watch, name="gaitopt-parent-watch", daemon=True).start()
+
+
+def _worker_init(parent: int, ocp: GaitOCP | None, problem: Problem, surrogate) -> None:
+    """Worker start: ignore Ctrl-C (the parent handles it), die with the parent, one BLAS thread,
+    and the OCP: inherited already built (fork) or built here (spawn)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent)
     _WORKER["limits"] = threadpool_limits(1)
-    ocp = GaitOCP(problem, surrogate)
+    if ocp is None:
+        ocp = GaitOCP(problem, surrogate)
     ocp.build()
     _WORKER["ocp"] = ocp
 
 
-def _worker_solve(index: int, w0: NDArray, p: NDArray) -> tuple[int, dict]:
+def _worker_solve(job: tuple[int, NDArray, NDArray]) -> tuple[int, dict]:
+    index, w0, p = job
     ocp: GaitOCP = _WORKER["ocp"]
     raw = ocp.solve_raw(w0, p)
     raw["build_s"] = ocp.timings["build_s"]
@@ -134,39 +173,77 @@ def distinct_minima(results: Sequence[tuple[int, dict]], ocp: GaitOCP, rel_tol: 
     return groups
 
 
-def _start_vectors(ocp: GaitOCP, starts: int, initial_guesses: Sequence | None) -> tuple[list[NDArray], list[str]]:
-    """Start vectors and labels: the given guesses first, then the seeded loops."""
+def _start_vectors(ocp: GaitOCP, starts: int, initial_guesses: Sequence | None
+                   ) -> tuple[list[NDArray], list[str], int, str | None]:
+    """Start vectors and labels: the given guesses first, then the seeded loops that are not the
+    mirror image of another under a symmetry of the body (:func:`~gaitopt.optimal.guesses.curvature_loops`:
+    they lead to the same cost); also the number of seeded loops skipped so and that symmetry."""
     given = list(initial_guesses or [])
-    guesses = given + initial_loops(ocp.problem, ocp.surrogate, starts)
+    seeded = initial_loops(ocp.problem, ocp.surrogate, starts)
+    kept = [g for g in seeded if getattr(g, "mirror_of", None) is None]
+    guesses = given + kept
     if not guesses:
         raise ValueError("no starts: give starts >= 1 or initial guesses")
     labels = [f"guess {i}" if i < len(given) else (getattr(g, "label", "") or f"guess {i}") for i, g in enumerate(guesses)]
-    return [ocp.guess(g)[0] for g in guesses], labels
+    symmetry = next((g.symmetry for g in seeded if getattr(g, "mirror_of", None) is not None), None)
+    return [ocp.guess(g)[0] for g in guesses], labels, len(seeded) - len(kept), symmetry
+
+
+def _mirror_start(ocp: GaitOCP, results: list[tuple[int, dict]], symmetry: str) -> tuple[NDArray, str] | None:
+    """The start vector of the mirror image of the best converged start (its symmetric twin: the same
+    cost up to the table's asymmetry, which can favour either), and its label; None if none converged."""
+    converged = [r for r in results if r[1]["success"]]
+    if not converged:
+        return None
+    index, best = min(converged, key=lambda r: r[1]["objective"])
+    trajectory = ocp.trajectory(best["w"])
+    loop = ShapeGuess(lambda t: trajectory.theta(np.mod(t, ocp.T)), lambda t: trajectory.dtheta(np.mod(t, ocp.T)))
+    twin = mirrored(loop, symmetry, ocp.T)
+    return ocp.guess(twin)[0], f"mirror image of start {index + 1}"
 
 
 def _run_starts(ocp: GaitOCP, w0s: list[NDArray], workers: int, report: Callable[[int, dict], None]) -> float:
-    """Solve every start (in ``workers`` processes when more than one); returns the build time."""
+    """Solve every start (in ``workers`` processes when more than one); returns the build time.
+
+    The OCP is built here first; forked workers inherit it built (spawned ones build their own).
+    Workers ignore Ctrl-C and die with this process; on KeyboardInterrupt (or any error) the pool
+    is terminated and the exception propagates.
+    """
     p = ocp.parameters()
-    if workers == 1:
+    fork = "fork" in mp.get_all_start_methods()
+    if workers == 1 or fork:
         ocp.build()
+    if workers == 1:
         for i, w0 in enumerate(w0s):
             report(i, ocp.solve_raw(w0, p))
         return ocp.timings["build_s"]
-    ctx = mp.get_context("fork" if os.name == "posix" else "spawn")
+    ctx = mp.get_context("fork" if fork else "spawn")
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None  # workers start ignoring Ctrl-C
+    try:
+        pool = ctx.Pool(workers, _worker_init, (os.getpid(), ocp if fork else None, ocp.problem, ocp.surrogate))
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
     build = []
-    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init, initargs=(ocp.problem, ocp.surrogate)) as ex:
-        futures = [ex.submit(_worker_solve, i, w0, p) for i, w0 in enumerate(w0s)]
-        for fut in as_completed(futures):
-            index, raw = fut.result()
+    try:
+        for index, raw in pool.imap_unordered(_worker_solve, [(i, w0, p) for i, w0 in enumerate(w0s)]):
             build.append(raw.get("build_s", 0.0))
             report(index, raw)
-    return max(build)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+    return ocp.timings["build_s"] if fork else max(build)
 
 
-def _summary_line(sol: Solution, n_ok: int, total: int, best: dict, workers: int) -> str:
+def _summary_line(sol: Solution, n_ok: int, total: int, best: dict, workers: int, mirrors: int = 0) -> str:
     t = sol.timings
+    skipped = f" ({mirrors} seeds skipped as mirror images, the best start's image solved instead)" if mirrors else ""
     return (
-        f"{n_ok}/{total} starts converged, {len(sol.local_minima)} distinct local minima; "
+        f"{n_ok}/{total} starts converged{skipped}, {len(sol.local_minima)} distinct local minima; "
         + (f"best J = {best['objective']:.8g} (start {sol.best_start + 1})" if n_ok
            else "none converged: " + explain_status(best["status"]))
         + f"; NLP + solver build {t['build_s']:.2f} s, {total} solves {t['all_starts_s']:.2f} s, "
@@ -199,7 +276,10 @@ def solve_problem(
         Default: the table surrogate of the problem's swimmer (:func:`gaitopt.surrogate.store.surrogate_for`).
     starts
         Number of seeded initial loops (default ``problem.solver.starts``); they run after the
-        ``initial_guesses``.  Start ``k``'s loop depends only on ``(problem.solver.seed, k)``.
+        ``initial_guesses``.  Seed ``k`` depends only on ``(problem.solver.seed, k)``.  Seeds that
+        are mirror images of earlier ones (a symmetric body) are skipped, and the mirror image of
+        the best converged start is solved once after the others
+        (:func:`~gaitopt.optimal.guesses.curvature_loops`, docs/optimal-gaits.md).
     workers
         Worker processes (CasADi solvers are not thread-safe); default ``min(starts, cpus)``.
         1 solves in this process.
@@ -217,7 +297,9 @@ def solve_problem(
     Solution
         The converged start with the smallest objective (or, if none converged, the start with
         the smallest constraint violation, ``success`` False), with ``local_minima`` and
-        ``starts`` filled in.
+        ``starts`` filled in; a converged one re-solved where needed so that the exact link gap
+        holds between the NLP's points, with ``feasibility`` saying whether it does and why not
+        (:func:`gaitopt.optimal.feasibility.enforce_clearance`).
 
     Examples
     --------
@@ -228,8 +310,9 @@ def solve_problem(
     verbose = verbose or problem.solver.verbose
     say = progress or (lambda line: None)
     ocp = GaitOCP(problem, surrogate)
-    w0s, labels = _start_vectors(ocp, problem.solver.starts if starts is None else int(starts), initial_guesses)
-    total = len(w0s)
+    w0s, labels, mirrors, symmetry = _start_vectors(ocp, problem.solver.starts if starts is None else int(starts),
+                                                    initial_guesses)
+    total = len(w0s) + (1 if mirrors else 0)
     workers = min(total, os.cpu_count() or 1) if workers is None else max(1, min(int(workers), total))
     results: list[tuple[int, dict]] = []
 
@@ -240,11 +323,18 @@ def solve_problem(
             say(raw["log"].rstrip("\n"))
 
     build_s = _run_starts(ocp, w0s, workers, report)
+    twin = _mirror_start(ocp, results, symmetry) if mirrors else None
+    if twin is not None:  # the skipped mirror seeds' minimum, from the best start's image (few iterations)
+        labels.append(twin[1])
+        ocp.build()
+        report(len(w0s), ocp.solve_raw(twin[0], ocp.parameters()))
+    total = len(results)
     sol, best, n_ok = _best_solution(ocp, sorted(results, key=lambda r: r[0]), labels, build_s)
     sol.timings.update({"wall_s": time.perf_counter() - t_start, "workers": workers})
+    say(_summary_line(sol, n_ok, total, best, workers, mirrors))
+    sol = enforce_clearance(sol, solution_from_raw, say=say)  # the exact gap between the NLP's points (issue 14)
     if log_path is not None:
         write_text(log_path, sol.log)
-    say(_summary_line(sol, n_ok, total, best, workers))
     return sol
 
 

@@ -23,19 +23,27 @@ hold for ``s`` (and ``theta`` for ``torque``); the cost is ``sum_k sum_j B[j] h 
 clearance is imposed at every collocation point and at every interval start.  ``f`` (the state
 rate and ``L``) is one CasADi function of the point (:meth:`GaitOCP.dynamics`).
 
-The bicubic splines of the surrogate are CasADi ``MX``-only nodes, so the NLP is an ``MX``
-graph of mapped spline functions (``A`` for the dynamics, ``M_r`` and ``dM_r`` for the cost,
-the pair distances; each at all its points at once) feeding two ``SX`` functions that hold
-everything else: the constraints (collocation, continuity, targets) and the cost (which for the
-path objective needs no spline at all).  The targets are NLP parameters: a sweep over the
-target reuses one built solver, warm-started from the previous solution
-(:func:`gaitopt.optimal.multistart.solve_once`).
+The splines enter as Taylor models.  CasADi's B-spline nodes are ``MX``-only, and IPOPT's exact
+Hessian of an ``MX`` graph of mapped splines re-evaluates every spline derivative once per
+Hessian colour (the Lagrangian Hessian was 47% of the solve time).  Instead the NLP is one ``SX``
+graph in which each spline field at each point is the polynomial
+``taylor(Y, theta - theta0)`` of its jet ``Y`` (values and partial derivatives,
+:mod:`gaitopt.surrogate.jets`) about ``theta0``; both are function inputs.  Evaluated with
+``theta0 = theta`` the polynomial's value and derivatives are the spline's, so the SX
+derivatives (gradient, constraint Jacobian, Lagrangian Hessian, built once and passed to IPOPT as
+its ``grad_f``, ``jac_g``, ``hess_lag``) are exact.  A :class:`SplineJets` callback computes the
+jets of all points at once in numpy (vectorised de Boor), to the order the function needs
+(values for ``f`` and ``g``, first derivatives for the Jacobian, second for the Hessian), and
+remembers them for the last point.  No table data is baked into generated code.  The targets are
+NLP parameters: a sweep over the target reuses one built solver, warm-started from the previous
+solution (:func:`gaitopt.optimal.multistart.solve_once`).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -47,6 +55,112 @@ from gaitopt.optimal.collocation import Constraints, DirectCollocation, bound_vi
 from gaitopt.optimal.guesses import as_shape_guess, fit_loop, initial_loops, phase_at_max_theta1, reconstruct
 from gaitopt.optimal.problem import Problem, Target
 from gaitopt.optimal.trajectory import Trajectory
+from gaitopt.surrogate.jets import multi_indices, taylor
+
+
+@dataclass(frozen=True)
+class SplineGroup:
+    """A spline field of the surrogate (``A``, ``metric``, ``distance``) with ``m`` components that
+    the NLP models to ``order`` (``extra``: one more order, and the first derivatives as fields too)."""
+
+    field: str
+    m: int
+    order: int
+    extra: int = 0
+
+    @property
+    def rows(self) -> int:
+        """Rows of the jet input: ``m`` per multi-index of the model's order."""
+        return self.m * len(multi_indices(self.order + self.extra))
+
+
+class JetCache:
+    """A :class:`SplineGroup`'s jets at the NLP's points, remembered for the last shapes (IPOPT
+    evaluates values, gradients and the Hessian at the same point in turn)."""
+
+    def __init__(self, surrogate, group: SplineGroup) -> None:
+        self.surrogate, self.group = surrogate, group
+        self.key, self.level, self.out = None, -1, None
+
+    def get(self, points: NDArray, level: int) -> NDArray:
+        """The jet at ``points`` (P, 2), one row per point (multi-index major, then component), to
+        ``level`` orders beyond the values (and the group's ``extra``); the higher entries are zero."""
+        key = points.tobytes()
+        if key != self.key or level > self.level:
+            gr = self.group
+            jet = np.zeros((points.shape[0], len(multi_indices(gr.order + gr.extra)), gr.m))
+            k = min(gr.order, level) + gr.extra
+            jet[:, : len(multi_indices(k))] = self.surrogate.jet(gr.field, points, k).transpose(1, 0, 2)
+            self.key, self.level, self.out = key, level, jet.reshape(points.shape[0], gr.rows)
+        return self.out
+
+
+class SplineJets(ca.Callback):
+    """CasADi callback ``theta (2 x P) -> jet`` of a :class:`JetCache` at one ``level`` (0: values,
+    1: first derivatives, 2: second); never differentiated (the NLP supplies its own derivative functions)."""
+
+    def __init__(self, name: str, cache: JetCache, points: int, level: int) -> None:
+        ca.Callback.__init__(self)
+        self.cache, self.points, self.level = cache, points, level
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        return 1
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(2, self.points)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.cache.group.rows, self.points)
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg, res) -> int:
+        # column-major buffers: theta (2 x P) is P rows of (theta1, theta2); the jet is P rows of its entries
+        points = np.frombuffer(arg[0], dtype=np.float64).reshape(self.points, 2)
+        np.frombuffer(res[0], dtype=np.float64)[:] = self.cache.get(points, self.level).ravel()
+        return 0
+
+    # CasADi builds an ``nlp_grad`` function from the NLP graph even when the derivatives are
+    # supplied; it is never evaluated (``calc_lam_x`` / ``calc_lam_p`` are off), so the
+    # Jacobian here has the true sparsity but refuses to be evaluated.
+    def has_jacobian(self) -> bool:
+        return True
+
+    def get_jacobian(self, name, inames, onames, opts):
+        self._jacobian = _Unevaluable(name, self)
+        return self._jacobian
+
+
+class _Unevaluable(ca.Callback):
+    """The Jacobian of a :class:`SplineJets` as a symbol only: evaluating it raises."""
+
+    def __init__(self, name: str, jets: SplineJets) -> None:
+        ca.Callback.__init__(self)
+        self.jets = jets
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        return 2
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return self.jets.get_sparsity_in(0) if i == 0 else self.jets.get_sparsity_out(0)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        rows, pts = self.jets.cache.group.rows, self.jets.points
+        r, c = np.meshgrid(np.arange(rows), np.arange(2), indexing="ij")
+        pt = np.arange(pts)[:, None, None]
+        return ca.Sparsity.triplet(rows * pts, 2 * pts, (pt * rows + r).ravel().tolist(), (pt * 2 + c).ravel().tolist())
+
+    def eval(self, arg):
+        raise RuntimeError("the spline jets are not differentiated: the NLP supplies its derivative functions")
 
 
 class GaitOCP(DirectCollocation):
@@ -91,6 +205,8 @@ class GaitOCP(DirectCollocation):
         self.components = problem.target.components
         #: the gap the NLP imposes (the swimmer's clearance with the safety factor)
         self.clearance = problem.nlp_clearance
+        #: extra clearance points per interval, between the collocation points (gaitopt.optimal.feasibility)
+        self.clearance_points = 0
         self.length = float(problem.swimmer.l)
         self.pose_scale = np.array([self.length, self.length, 1.0])
         # the NLP minimises J / objective_scale (M_r ~ m l^2 is large for energy and torque)
@@ -136,34 +252,61 @@ class GaitOCP(DirectCollocation):
         L = objectives.integrand(self.problem.objective, [rate[0], rate[1]], acc, M, dM)
         return ca.Function("f", [z, u, a], [zdot, L], ["z", "u", "a"], ["zdot", "L"])
 
-    def splines(self) -> tuple[ca.Function, ca.Function | None]:
-        """MX functions of one shape: the values of ``A`` (6) and, when needed, of ``M_r`` (and ``dM_r``)."""
-        F = self.surrogate.casadi()
-        th = ca.MX.sym("theta", 2)
-        spline_A = ca.Function("A_values", [th], [ca.vec(F["A"](th))])
-        if not self.n_metric:
-            return spline_A, None
-        Mth = F["metric"](th)
-        m = ca.vertcat(Mth[0, 0], Mth[0, 1], Mth[1, 1])
-        outs = [m] + ([ca.vec(ca.jacobian(m, th))] if self.order == 2 else [])
-        return spline_A, ca.Function("M_values", [th], [ca.vertcat(*outs)])
+    # -- the splines as Taylor models ----------------------------------------------------------
+    def spline_groups(self) -> list[SplineGroup]:
+        """The spline fields the NLP needs, each at its points: ``A`` and ``M_r`` at the collocation
+        points, the pair distances at every point (and the extra clearance points)."""
+        groups = [SplineGroup("A", 6, 2)]
+        if self.n_metric:
+            groups.append(SplineGroup("metric", 3, 2, extra=1 if self.order == 2 else 0))
+        groups.append(SplineGroup("distance", len(self.surrogate.jet("distance", np.zeros((1, 2)), 0)[0, 0]), 2))
+        return groups
+
+    def _spline_points(self, w):
+        """The shapes (2 x P) of each spline group, linear in ``w``: collocation points; all points (+ clearance points)."""
+        N, d = self.N, self.d
+        th_all = ca.reshape(w, self.nz, N * (d + 1))[0:2, :]
+        th_col = th_all[:, self.collocation_columns()]
+        th_D = th_all
+        if self.clearance_points:  # theta's polynomial at m more points of every interval
+            m = self.clearance_points
+            K = ca.sparsify(ca.DM(np.kron(np.eye(N), self.colloc.basis((np.arange(m) + 0.5) / m).T)))
+            th_D = ca.horzcat(th_all, ca.mtimes(th_all, K))
+        return [th_col] * (len(self.spline_groups()) - 1) + [th_D]
 
     # -- building -------------------------------------------------------------------------------
-    def _sx_functions(self) -> tuple[ca.Function, ca.Function, Constraints]:
-        """The SX parts: ``core(w, VA, p) -> g`` (collocation, continuity, ends, targets) and ``cost(w, VM) -> J``."""
+    def _sx_problem(self, level: int):
+        """``(w, p, th0s, Ys, J, g, cons)``: the whole NLP in SX, the splines as Taylor models about ``th0s``.
+
+        ``level``: the derivatives the functions built from it need (0: values, 1: first, 2:
+        second); the models stop at that order (plus a group's ``extra``).
+
+        A spline field at a point is ``taylor(Y, theta - th0)`` (:func:`gaitopt.surrogate.jets.taylor`)
+        with its jet ``Y`` and expansion shape ``th0`` as inputs; evaluated with ``th0 = theta``
+        (:class:`SplineJets` does that) its value and derivatives up to the model's order are the
+        spline's, so CasADi's SX derivatives of ``J`` and ``g`` are exact.
+        """
         g, N, d, nq, h = self.problem.gait, self.N, self.d, self.nq, self.h
         w = ca.SX.sym("w", self.n_variables)
-        Zall = ca.reshape(w, self.nz, N * (d + 1))  # column (k, r) = point r of interval k
-        VA = ca.SX.sym("VA", 6, N * d)  # A at the collocation points
-        VM = ca.SX.sym("VM", self.n_metric, N * d)  # M_r (, dM_r)
         p = ca.SX.sym("p", 3)  # target (x, y, beta)
+        groups = self.spline_groups()
+        th0s, Ys, fields = [], [], {}
+        for gr, pts in zip(groups, self._spline_points(w)):
+            th0 = ca.SX.sym(f"th0_{gr.field}", 2, pts.shape[1])
+            Y = ca.SX.sym(f"Y_{gr.field}", gr.rows, pts.shape[1])
+            delta = [ca.repmat(pts[i, :] - th0[i, :], gr.m, 1) for i in range(2)]
+            k = min(gr.order, level) + gr.extra
+            jet = [Y[i * gr.m : (i + 1) * gr.m, :] for i in range(len(multi_indices(k)))]
+            shifts = [(0, 0)] + ([(1, 0), (0, 1)] if gr.extra else [])
+            fields[gr.field] = ca.vertcat(*[taylor(jet, delta, k, s) for s in shifts])
+            th0s.append(th0)
+            Ys.append(Y)
+        Zall = ca.reshape(w, self.nz, N * (d + 1))  # column (k, r) = point r of interval k
         dZ = self.slopes(Zall) / h  # polynomial derivatives at the collocation points
         Zend = self.ends(Zall)
         Zc = Zall[:, self.collocation_columns()]
         u = dZ[0:2, :] if self.order == 1 else dZ[2:4, :]  # theta' or theta''
-        f = self.dynamics().map(N * d)
-        zdot, _ = f(Zc, u, ca.vertcat(VA, ca.DM.zeros(self.n_metric, N * d)))
-        _, Lc = f(Zc, u, ca.vertcat(ca.DM.zeros(6, N * d), VM))
+        zdot, Lc = self.dynamics().map(N * d)(Zc, u, ca.vertcat(fields["A"], fields.get("metric", ca.SX(0, N * d))))
         cons = Constraints()
         cons.add(dZ[nq:, :] - zdot[nq:, :], 0.0, 0.0)  # s' = s xi at every collocation point
         if self.order == 2:
@@ -180,28 +323,55 @@ class GaitOCP(DirectCollocation):
             cons.add(ca.mtimes(Zall[0, 0 : d + 1], ca.DM(self.colloc.C[:, 0])) / h, 0.0, 0.0)
         if g.rate_max is not None and self.order == 1:
             cons.add(u, -g.rate_max, g.rate_max)
-        J = ca.mtimes(Lc, ca.DM(self.quadrature_weights() / self.objective_scale))
-        cost = ca.Function("cost", [w, VM], [J], ["w", "VM"], ["J"])
-        core = ca.Function("core", [w, VA, p], [cons.expr()], ["w", "VA", "p"], ["g"])
-        return core, cost, cons
-
-    def _nlp(self) -> dict:
-        """The MX graph: splines mapped over the points feeding the SX functions; sets the g bounds."""
-        N, d = self.N, self.d
-        core, cost, cons = self._sx_functions()
-        spline_A, spline_M = self.splines()
-        wm, pm = ca.MX.sym("w", self.n_variables), ca.MX.sym("p", 3)
-        theta_idx = self.index[:, :, 0:2]  # (N, d+1, 2)
-        th_col = ca.reshape(wm[theta_idx[:, 1:, :].reshape(-1).tolist()], 2, N * d)
-        th_all = ca.reshape(wm[theta_idx.reshape(-1).tolist()], 2, N * (d + 1))
-        gm = core(wm, spline_A.map(N * d)(th_col), pm)
-        Jm = cost(wm, ca.MX(0, N * d) if spline_M is None else spline_M.map(N * d)(th_col))
-        Dm = self.surrogate.casadi()["distance"].map(N * (d + 1))(th_all)
         self.n_core = len(cons)
-        cons.lower.extend([self.clearance] * (Dm.numel()))
-        cons.upper.extend([math.inf] * (Dm.numel()))
+        cons.add(fields["distance"], self.clearance, math.inf)  # d_pq(theta) >= clearance
+        J = ca.mtimes(Lc, ca.DM(self.quadrature_weights() / self.objective_scale))
+        return w, p, th0s, Ys, J, cons.expr(), cons
+
+    def _nlp(self) -> tuple[dict, dict]:
+        """The NLP (MX: spline jets from :class:`SplineJets` feeding SX functions) and the nlpsol
+        options with its exact derivative functions (``grad_f``, ``jac_g``, ``hess_lag``)."""
+        sx = {}
+        for level in (0, 1, 2):
+            w, p, th0s, Ys, J, gx, cons = self._sx_problem(level)
+            ins = [w, p, *th0s, *Ys]
+            if level == 0:
+                sx["f"], sx["g"] = ca.Function("nlp_f", ins, [J]), ca.Function("nlp_g", ins, [gx])
+            elif level == 1:
+                sx["grad_f"] = ca.Function("nlp_grad_f", ins, [J, ca.gradient(J, w)])
+                sx["jac_g"] = ca.Function("nlp_jac_g", ins, [gx, ca.jacobian(gx, w)])
+            else:
+                lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", gx.shape[0])
+                hess = ca.triu(ca.hessian(lam_f * J + ca.dot(lam_g, gx), w)[0])
+                sx["hess_lag"] = ca.Function("nlp_hess_l", [*ins, lam_f, lam_g], [hess])
         self.lbg, self.ubg = cons.bounds()
-        return {"x": wm, "p": pm, "f": Jm, "g": ca.vertcat(gm, ca.vec(Dm))}
+        # the points as a sparse linear map of w, so the MX side needs no SX
+        maps = [ca.Function("pts", [w], [ca.vec(pts)]) for pts in self._spline_points(w)]
+        groups = self.spline_groups()
+        wm, pm, lf, lg = ca.MX.sym("x", w.shape[0]), ca.MX.sym("p", 3), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", gx.shape[0])
+        th = [ca.reshape(fm(wm), 2, th0.shape[1]) for fm, th0 in zip(maps, th0s)]
+        caches = [JetCache(self.surrogate, gr) for gr in groups]
+        self.jets = {(i, level): SplineJets(f"jets_{gr.field}{level}", caches[i], th[i].shape[1], level)
+                     for i, gr in enumerate(groups) for level in (0, 1, 2)}
+        uses_J = [ca.depends_on(J, Y) for Y in Ys]
+        uses_g = [ca.depends_on(gx, Y) for Y in Ys]
+
+        def call(level, fn, uses, extra=()):
+            jets = [self.jets[i, level](th[i]) if u else ca.DM.zeros(Y.shape) for i, (u, Y) in enumerate(zip(uses, Ys))]
+            return fn(wm, pm, *th, *jets, *extra)
+
+        both = [a or b for a, b in zip(uses_J, uses_g)]
+        f0 = call(0, sx["f"], uses_J)
+        g0 = call(0, sx["g"], uses_g)
+        opts = {
+            "grad_f": ca.Function("grad_f", [wm, pm], call(1, sx["grad_f"], uses_J), ["x", "p"], ["f", "grad_f_x"]),
+            "jac_g": ca.Function("jac_g", [wm, pm], call(1, sx["jac_g"], uses_g), ["x", "p"], ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("hess_lag", [wm, pm, lf, lg], [call(2, sx["hess_lag"], both, (lf, lg))],
+                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
+            "calc_lam_p": False,
+            "calc_lam_x": False,
+        }
+        return {"x": wm, "p": pm, "f": f0, "g": g0}, opts
 
     def _bounds(self) -> tuple[NDArray, NDArray]:
         """Variable bounds: shape box, ``s(0) = e``, start shape, phase pin / rate bound for order 2."""
@@ -224,7 +394,7 @@ class GaitOCP(DirectCollocation):
             return
         sv = self.problem.solver
         t0 = time.perf_counter()
-        nlp = self._nlp()
+        nlp, options = self._nlp()
         self.lbx, self.ubx = self._bounds()
         ipopt = {
             "sb": "yes",
@@ -235,7 +405,7 @@ class GaitOCP(DirectCollocation):
             "print_level": sv.print_level if print_level is None else print_level,
         }
         t1 = time.perf_counter()
-        self.build_solver("gait", nlp, ipopt, sv.ipopt)
+        self.build_solver("gait", nlp, ipopt, sv.ipopt, options)
         t2 = time.perf_counter()
         self.timings = {"graph_s": t1 - t0, "nlpsol_s": t2 - t1, "build_s": t2 - t0}
 

@@ -20,20 +20,18 @@ The generic reading and validation (:func:`~gaitopt.io.toml.read_toml`,
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from gaitopt.errors import config_error
 from gaitopt.io.toml import SectionReader, read_toml
 from gaitopt.optimal.ipopt import check_ipopt_options
-from gaitopt.physics.swimmer import HYDRODYNAMICS, Swimmer
+from gaitopt.physics.swimmer import HYDRODYNAMICS, Swimmer, SwimmerParameterError
 
 OBJECTIVES = ("path", "energy", "torque")
 SCHEMES = ("legendre", "radau")
 #: default shape box |theta_i| <= THETA_MAX (radians), inside the shipped tables' |theta| <= 2.9
 THETA_MAX = 2.6
-_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 
 def swimmer_from_section(reader: SectionReader) -> Swimmer:
@@ -56,7 +54,10 @@ def swimmer_from_section(reader: SectionReader) -> Swimmer:
     hyd = reader.choice("hydrodynamics", "coupled", HYDRODYNAMICS)
     clearance = reader.number("clearance", None, lo=0.0)
     reader.done()
-    return Swimmer(links=links, semi_major=a, aspect_ratio=ratio, hinge_gap=gap, hydrodynamics=hyd, clearance=clearance)
+    try:
+        return Swimmer(links=links, semi_major=a, aspect_ratio=ratio, hinge_gap=gap, hydrodynamics=hyd, clearance=clearance)
+    except SwimmerParameterError as err:
+        raise reader.error(err.name, err.value, err.allowed) from None
 
 
 def parse_swimmer(table: dict, file: str, section: str = "swimmer") -> Swimmer:
@@ -216,7 +217,7 @@ class Problem:
         """Validate a parsed problem file; ``source`` names it in error messages."""
         top = SectionReader(d, source)
         default_name = Path(source).stem if source != "<dict>" else "problem"
-        name = top.string("name", default_name, _NAME, "letters, digits, '_', '-' and '.' are allowed")
+        name = top.output_name("name", default_name)  # one folder below results/, never a path
         description = top.string("description", "")
         objective = top.choice("objective", "path", OBJECTIVES)
         swimmer = swimmer_from_section(top.section("swimmer"))
@@ -225,6 +226,7 @@ class Problem:
         solver = _solver(top.section("solver"))
         verify = _verify(top.section("verify"))
         top.done()
+        _check_clearance(swimmer, gait, source)
         return cls(name, swimmer, gait, target, objective, solver, verify, description, source)
 
     @property
@@ -276,6 +278,20 @@ def _gait(r: SectionReader) -> GaitSettings:
     if g.closed and g.end is not None:
         raise r.error("end", list(g.end), "not allowed for a closed loop (closed = true); use start, or set closed = false")
     return g
+
+
+def _check_clearance(sw: Swimmer, g: GaitSettings, file: str) -> None:
+    """The NLP's clearance (with ``gait.clearance_safety``) below the largest any shape allows, and valid start/end shapes."""
+    need = float(sw.clearance) * (1.0 + g.clearance_safety)
+    if not need < sw.max_clearance:
+        raise config_error(file, "gait.clearance_safety", g.clearance_safety,
+                           f"swimmer.clearance {sw.clearance:g} times (1 + clearance_safety) must stay below the largest gap "
+                           f"any shape allows, {sw.max_clearance:.4g} (at the straight shape)")
+    for key in ("start", "end"):
+        v = getattr(g, key)
+        if v is not None and not sw.min_distance(v) >= need:
+            raise config_error(file, f"gait.{key}", list(v), f"a shape whose links are at least {need:.4g} apart is allowed "
+                               f"(here {sw.min_distance(v):.4g}: swimmer.clearance times 1 + gait.clearance_safety)")
 
 
 def _target(r: SectionReader) -> Target:

@@ -7,7 +7,7 @@ through exactly those samples (the same cubic-spline route that ``gaitopt simula
 for ``gait.csv``).  :meth:`Solution.verify` repeats that integration with the direct BEM
 connection of the swimmer (not the surrogate), compares the achieved motion with the target,
 and checks the exact link gaps on the fine grid.  :meth:`Solution.export` writes gait.csv,
-gait.json, gait.npz, gait.mat, gait.png and ipopt.log, each atomically.
+gait.json, gait.npz, gait.mat, gait.png and ipopt.log, as one atomic output set.
 
 ``gaitopt solve`` (:mod:`gaitopt.cli.solve`) exits 3 when the verification fails.
 """
@@ -20,21 +20,26 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitopt.io.atomic import write_text, write_with
+from gaitopt.io.atomic import output_set, write_text, write_with
 from gaitopt.io.gaitfile import Gait, write_gait
+from gaitopt.io.progress import Progress
 from gaitopt.optimal.objectives import gait_costs
 from gaitopt.optimal.problem import Problem, Target
 from gaitopt.optimal.trajectory import Trajectory
 from gaitopt.physics.bem import OverlapError
 from gaitopt.physics.motion import simulate
+from gaitopt.physics.reconstruct import bem_tolerance
 from gaitopt.physics.swimmer import InvalidShapeError
 from gaitopt.plotting.common import figure_png
 from gaitopt.plotting.gait import gait_figure
 
-#: integrator settings of the re-simulations through the fine samples.  The cubic spline through
-#: the samples has a knot at every sample, which an 8th-order method resolves with many tiny
-#: steps; RK45 at rtol 1e-8 agrees with DOP853 at 1e-10 to ~1e-7 rad and is 5-10x cheaper.
-SIMULATION = {"method": "RK45", "rtol": 1e-8, "atol": 1e-10}
+#: integrator settings of the re-simulations through the fine samples: the error-controlled Magnus
+#: quadrature (:mod:`gaitopt.physics.reconstruct`) at 1e-6 of the motion, the BEM's tolerance matched
+#: to it (:func:`~gaitopt.physics.reconstruct.bem_tolerance`).  On rotate_pi4 it agrees with DOP853
+#: at rtol 1e-12 (BEM tol 1e-12) to 1.8e-7 in x, y and 6e-9 rad with 377 BEM calls; RK45 at the same
+#: rtol is 3.6e-5 off with 704 calls (docs/benchmarks.md, "The direct-BEM verification";
+#: benchmarks/bench_verify.py).  ``gaitopt simulate gait.csv`` integrates the same spline the same way.
+SIMULATION = {"method": "magnus", "rtol": 1e-6, "atol": 1e-12}
 
 
 class Solution:
@@ -112,6 +117,8 @@ class Solution:
         self.verify_error: str | None = None
         self.bem_poses: np.ndarray | None = None
         self.verified_with: dict | None = None
+        #: the exact link gap between the NLP's points, set by :func:`gaitopt.optimal.feasibility.enforce_clearance`
+        self.feasibility: dict | None = None
 
     # -- sampling -------------------------------------------------------------------------------
     @cached_property
@@ -180,8 +187,11 @@ class Solution:
             The swimmer to simulate (default: the problem's).
         integrator
             Overrides of :data:`SIMULATION` passed to :func:`gaitopt.physics.motion.simulate`.
+            The BEM runs at the tolerance that ``rtol`` needs (:func:`~gaitopt.physics.reconstruct.bem_tolerance`)
+            unless the swimmer's own is looser.
         """
         sw = self.problem.swimmer if swimmer is None else swimmer
+        settings = {**SIMULATION, **integrator}
         t0 = time.perf_counter()
         g = self.gait
         gaps = sw.min_distances(g.theta)
@@ -189,16 +199,21 @@ class Solution:
         self.min_clearance_time = float(g.t[int(np.argmin(gaps))])
         self.clearance_ok = bool(self.min_clearance >= sw.clearance * (1.0 - self.problem.verify.clearance_tol))
         self.verify_error = None
+        bem = sw.with_(tol=max(sw.tol, bem_tolerance(settings["rtol"])))
+        bar = Progress(1.0, "BEM verification")
         try:  # the gap is checked above; the BEM itself only needs the links apart
-            poses = simulate(_Unchecked(sw), g.t, g.theta, **{**SIMULATION, **integrator})
+            poses = simulate(_Unchecked(bem), g.t, g.theta, **settings, progress=lambda f: bar.update(f - bar.done))
         except (InvalidShapeError, OverlapError) as err:
             poses = np.full((g.t.size, 3), np.nan)
             self.verify_error = str(err)
+        finally:
+            bar.close()
         self.bem_poses = poses
         self.achieved_bem = poses[-1].copy()
         self.errors = self.target_errors(self.achieved_bem)
         self.passed = bool(self.success and self.errors["target_met"] and self.clearance_ok)
-        self.verified_with = {"links": sw.links, "hydrodynamics": sw.hydrodynamics, "clearance": sw.clearance}
+        self.verified_with = {"links": sw.links, "hydrodynamics": sw.hydrodynamics, "clearance": sw.clearance,
+                              "bem_tol": bem.tol, "integrator": settings}
         self.timings["verify_s"] = time.perf_counter() - t0
         return self
 
@@ -229,6 +244,7 @@ class Solution:
                 "clearance_required": self.problem.swimmer.clearance,
                 "clearance_ok": self.clearance_ok,
                 "error": self.verify_error,
+                "failed_reason": self.failed_reason(),
             },
             "solver": {
                 "status": self.status,
@@ -242,6 +258,7 @@ class Solution:
                 "local_minima": self.local_minima,
             },
             "timings": self.timings,
+            "feasibility": self.feasibility,
             "transcription": {
                 "intervals": self.problem.gait.intervals,
                 "degree": self.problem.gait.degree,
@@ -250,6 +267,26 @@ class Solution:
             },
         }
         return d
+
+    def failed_reason(self) -> str | None:
+        """Why the verified gait failed, in one line (None when it passed or is not verified yet).
+
+        Examples
+        --------
+        >>> sol.verify().failed_reason()  # doctest: +SKIP
+        'exact link gap 0.9925 < 1 (the clearance) at t = 3.721'
+        """
+        if self.passed is None or self.passed:
+            return None
+        if not self.success:
+            return f"the NLP did not converge: {self.status}"
+        if self.verify_error:
+            return f"the BEM re-simulation failed: {self.verify_error}"
+        if not self.clearance_ok:
+            return (f"exact link gap {self.min_clearance:.4g} < {self.problem.swimmer.clearance:.4g} (the clearance) "
+                    f"at t = {self.min_clearance_time:.4g}")
+        errs = ", ".join(f"{k} {v:.2e}" for k, v in self.errors.items() if k.endswith("_error"))
+        return f"the BEM re-simulation misses the target ({errs}; verify.rotation_tol, verify.displacement_tol)"
 
     def summary(self) -> str:
         """A few lines for the terminal."""
@@ -280,21 +317,23 @@ class Solution:
                            theta_max=self.problem.gait.theta_max)
 
     def export(self, out_dir) -> dict[str, Path]:
-        """Write gait.csv/json/npz/mat, gait.png and ipopt.log into ``out_dir`` (each atomically).
+        """Write gait.csv/json/npz/mat, gait.png and ipopt.log into ``out_dir`` as one output set.
 
-        Everything is computed before the first file is written, so a failure leaves no
-        partial output.
+        Everything is computed before the first file is written, and the files are staged and
+        swapped in together (:func:`gaitopt.io.atomic.output_set`): a failure or a kill leaves
+        the previous complete set, never a mix.  Returns the final paths by kind.
         """
         info = self.info()
         png = figure_png(self.figure())
         gait = self.gait
         out = Path(out_dir)
-        paths = write_gait(out, gait, info)
-        paths["png"] = out / "gait.png"
-        write_with(paths["png"], lambda tmp: tmp.write_bytes(png))
-        paths["log"] = out / "ipopt.log"
-        write_text(paths["log"], self.log)
-        return paths
+        with output_set(out) as stage:
+            paths = write_gait(stage, gait, info)
+            paths["png"] = stage / "gait.png"
+            write_with(paths["png"], lambda tmp: tmp.write_bytes(png))
+            paths["log"] = stage / "ipopt.log"
+            write_text(paths["log"], self.log)
+        return {kind: out / p.name for kind, p in paths.items()}
 
 
 class _Unchecked:

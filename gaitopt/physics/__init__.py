@@ -8,5 +8,14 @@ derivatives), :mod:`~gaitopt.physics.nystrom` (an independent Nystrom check of i
 :mod:`~gaitopt.physics.swimmer` (the :class:`~gaitopt.physics.swimmer.Swimmer`: inertia,
 connection, curvature, metric, centroid, gaps), :mod:`~gaitopt.physics.model` (the
 :class:`~gaitopt.physics.model.ConnectionModel` interface every model offers) and
-:mod:`~gaitopt.physics.motion` (forward simulation of ``s' = -s A(theta) theta'``).
+:mod:`~gaitopt.physics.motion` (forward simulation of ``s' = -s A(theta) theta'``) with
+:mod:`~gaitopt.physics.reconstruct` (its error-controlled Magnus quadrature).
+
+Importing this package limits the process's BLAS threads (:mod:`~gaitopt.physics.threads`: one
+thread unless ``GAITOPT_BLAS_THREADS`` or a BLAS thread variable says otherwise), so every path
+that runs the BEM, worker processes included, runs it single-threaded.
 """
+
+from gaitopt.physics import threads
+
+threads.apply()

@@ -125,24 +125,89 @@ def auto_terms(
 def _auto_terms(bodies: list[_Body], tol: float, samples: int = 96, rate: float = RATE) -> list[int]:
     if len(bodies) == 1:
         return [MIN_TERMS]
+    a, b = np.array([bk.a for bk in bodies]), np.array([bk.b for bk in bodies])
+    zc, rot = np.array([[bk.zc for bk in bodies]]), np.array([[bk.rot for bk in bodies]])
+    return _terms(a, b, zc, rot, tol, samples, rate)[0].tolist()
+
+
+def _terms(a: NDArray, b: NDArray, zc: NDArray, rot: NDArray, tol: float, samples: int = 96,
+           rate: float = RATE) -> NDArray:
+    """:func:`auto_terms` of ``m`` configurations of the same ``K`` normalised bodies at once.
+
+    ``a, b`` (K,) with ``a >= b``; centroids ``zc`` and frame rotations ``rot`` (m, K) complex.
+    Returns the terms (m, K); raises :class:`OverlapError` (with ``index``, the configuration)
+    for the first configuration where a sampled point of one body lies inside another.
+    """
+    m, K = zc.shape
     t = 2.0 * np.pi * np.arange(samples) / samples
-    pts = [b.boundary(t) for b in bodies]
-    out = []
-    for k, bk in enumerate(bodies):
-        others = [j for j in range(len(bodies)) if j != k]
-        za = np.abs(bk.zeta(np.concatenate([pts[j] for j in others])))
-        rho = float(np.min(za))
-        if rho <= 1.0 + 1e-12:
-            j = others[int(np.argmin(za)) // samples]
-            raise OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
+    # the boundary points, as _Body.boundary
+    pts = zc[..., None] + rot[..., None] * (a[:, None] * np.cos(t) + 1j * b[:, None] * np.sin(t))
+    out = np.empty((m, K), dtype=int)
+    for k in range(K):
+        others = [j for j in range(K) if j != k]
+        zl = (pts[:, others].reshape(m, -1) - zc[:, k, None]) / rot[:, k, None]
+        c = float(np.sqrt(max(a[k] * a[k] - b[k] * b[k], 0.0)))
+        za = np.abs((zl + np.sqrt(zl - c) * np.sqrt(zl + c)) / (a[k] + b[k]))  # as _Body.zeta
+        rho = np.min(za, axis=1)
+        bad = np.flatnonzero(rho <= 1.0 + 1e-12)
+        if bad.size:
+            j = others[int(np.argmin(za[bad[0]])) // samples]
+            err = OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
+            err.index = int(bad[0])
+            raise err
         # The true singularities of the other bodies' fields lie inside them, beyond the
         # sampled boundary, and the added mass (an energy) converges faster than the field:
         # Calibrated against the independent Nystrom solution (results/bem_convergence.md, made
         # by benchmarks/bem_convergence.py): RATE = 2.5 gave errors up to 3.1x tol at the default
         # tol and 7.3x at 1e-12 (two links far apart: few terms, error prefactor > 1); RATE = 2.0
         # stays below 0.2x tol for tol 1e-6..1e-12 (also tests/physics/test_bem.py).
-        n = int(np.ceil(np.log(1.0 / tol) / (rate * np.log(rho))))
-        out.append(int(np.clip(n, MIN_TERMS, MAX_TERMS)))
+        n = np.ceil(np.log(1.0 / tol) / (rate * np.log(rho)))
+        out[:, k] = np.clip(n, MIN_TERMS, MAX_TERMS).astype(int)
+    return out
+
+
+def added_masses(a: float, b: float, centers: NDArray, angles: NDArray, rho: float = 1.0,
+                 tol: float = DEFAULT_TOL) -> NDArray:
+    """:func:`added_mass` (terms by :func:`auto_terms`) of ``m`` configurations of ``K`` equal ellipses.
+
+    The term counts of all configurations are found at once (vectorised), then each system is
+    solved; the result equals ``added_mass`` of each configuration's ellipses.
+
+    Parameters
+    ----------
+    a, b
+        Semi-axes of every ellipse.
+    centers, angles
+        Centroids (complex) and axis angles, shape (m, K).
+    rho, tol
+        As for :func:`added_mass`.
+
+    Returns
+    -------
+    ndarray (m, 3K, 3K)
+        Raises :class:`OverlapError` with ``index`` (the configuration) where bodies overlap.
+
+    Examples
+    --------
+    >>> M = added_masses(2.0, 1.0, np.array([[0.0, 10.0]]), np.zeros((1, 2)))
+    >>> M.shape
+    (1, 6, 6)
+    """
+    centers = np.asarray(centers, dtype=complex)
+    angles = np.asarray(angles, dtype=float)
+    m, K = centers.shape
+    turned = a < b  # as _Body.from_ellipse
+    aa, bb = (b, a) if turned else (a, b)
+    rot = np.exp(1j * (angles + np.pi / 2)) if turned else np.exp(1j * angles)
+    nk = _terms(np.full(K, float(aa)), np.full(K, float(bb)), centers, rot, tol) if K > 1 else np.full((m, 1), MIN_TERMS)
+    out = np.empty((m, 3 * K, 3 * K))
+    for i in range(m):
+        bodies = [_Body(float(aa), float(bb), complex(centers[i, k]), complex(rot[i, k]), bool(turned)) for k in range(K)]
+        try:
+            out[i] = _added_mass(bodies, nk[i].tolist(), rho, True, None)
+        except OverlapError as err:
+            err.index = i
+            raise
     return out
 
 
@@ -204,9 +269,14 @@ def added_mass(
         nk = [int(n) for n in terms]
     if len(nk) != len(ellipses) or min(nk) < 2:
         raise ValueError(f"terms must give at least 2 terms per body, got {nk}")
+    return _added_mass(bodies, nk, rho, symmetrize, motions)
+
+
+def _added_mass(bodies: list[_Body], nk: list[int], rho: float, symmetrize: bool, motions):
+    """:func:`added_mass` of normalised bodies with given terms."""
     sys = _System(bodies, nk, rho)
     M = sys.added_mass()
-    dMs = [sys.derivative(m) for m in motions] if motions is not None else []
+    dMs = sys.derivatives(motions) if motions is not None else []
     T = sys.frame_fix()
     if T is not None:
         M = T.T @ M @ T
@@ -227,9 +297,9 @@ class _System:
         off = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
         ntot = int(off[-1])
         self.off = off
-        S = np.zeros((ntot, ntot))
+        S = np.zeros((ntot, ntot), order="F")  # LAPACK's layout: getrf factors it in place
         P = np.zeros((ntot, ntot))
-        R = np.zeros((ntot, 3 * K))
+        R = np.zeros((ntot, 3 * K), order="F")
         G = np.zeros((3 * K, ntot))
         self.nodes = []
         for l, bl in enumerate(bodies):
@@ -291,29 +361,39 @@ class _System:
 
     def derivative(self, motion: Sequence[Motion]) -> NDArray:
         """Derivative of the (unsymmetrised) added mass along a rigid motion of each body."""
-        off, nk = self.off, self.nk
-        dS = np.zeros_like(self.P)
-        dP = np.zeros_like(self.P)
+        return self.derivatives([motion])[0]
+
+    def derivatives(self, motions: Sequence[Sequence[Motion]]) -> list[NDArray]:
+        """:meth:`derivative` along each of several motions, with one back-substitution for all.
+
+        ``dS @ X`` and ``dP @ X`` are accumulated block by block (only the cross blocks move),
+        without forming the dense derivative matrices.
+        """
+        off, nk, X = self.off, self.nk, self.X
+        m = len(motions)
+        dSX = np.zeros((m,) + X.shape)
+        dPX = np.zeros((m,) + X.shape)
         for (l, k), (blk, zl, root) in self.cross.items():
-            dcl, wl = motion[l]
-            dck, wk = motion[k]
-            if dcl == 0 and wl == 0 and dck == 0 and wk == 0:
-                continue
             bk = self.bodies[k]
             z = self.nodes[l]
-            dz = dcl + 1j * wl * (z - self.bodies[l].zc)
-            dzl = (dz - dck) / bk.rot - 1j * wk * zl
             n = nk[k]
-            # d zeta^-n = -n zeta^-n dzeta/zeta, and dzeta/dz' = zeta / root
-            d = -(np.arange(1, n + 1)[None, :]) * blk * (dzl / root)[:, None]
             rows = slice(off[l], off[l + 1])
-            c0 = off[k]
-            dS[rows, c0 : c0 + n] = d.imag
-            dS[rows, c0 + n : c0 + 2 * n] = d.real
-            dP[rows, c0 : c0 + n] = d.real
-            dP[rows, c0 + n : c0 + 2 * n] = -d.imag
-        dX = -_getrs(*self.lu, dS @ self.X)[0]
-        return self.G @ (dP @ self.X + self.P @ dX)
+            Xa, Xb = X[off[k] : off[k] + n], X[off[k] + n : off[k] + 2 * n]
+            for e, motion in enumerate(motions):
+                dcl, wl = motion[l]
+                dck, wk = motion[k]
+                if dcl == 0 and wl == 0 and dck == 0 and wk == 0:
+                    continue
+                dz = dcl + 1j * wl * (z - self.bodies[l].zc)
+                dzl = (dz - dck) / bk.rot - 1j * wk * zl
+                # d zeta^-n = -n zeta^-n dzeta/zeta, and dzeta/dz' = zeta / root
+                d = -(np.arange(1, n + 1)[None, :]) * blk * (dzl / root)[:, None]
+                dSX[e, rows] += d.imag @ Xa + d.real @ Xb
+                dPX[e, rows] += d.real @ Xa - d.imag @ Xb
+        rhs = np.concatenate(list(dSX), axis=1)
+        dX = -_getrs(*self.lu, rhs)[0]
+        w = X.shape[1]
+        return [self.G @ (dPX[e] + self.P @ dX[:, e * w : (e + 1) * w]) for e in range(m)]
 
     def frame_fix(self) -> NDArray | None:
         """Map from input frames to the internal (a >= b) frames, or None if all agree."""

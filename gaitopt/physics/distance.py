@@ -293,11 +293,24 @@ def distance_lower_bound(e1: Ellipse, e2: Ellipse, samples: int = 24) -> float:
     >>> distance_lower_bound(Ellipse(2.0, 1.0), Ellipse(2.0, 1.0, (5.0, 0.0))) <= 1.0
     True
     """
-    t = 2.0 * np.pi * np.arange(samples) / samples
-    n = np.append(e2.zc - e1.zc, e2.boundary(t[:: samples // 4]) - e1.zc)
-    n = n[np.abs(n) > 0]
-    if n.size == 0:
-        return -np.inf
-    n = n / np.abs(n)
     r1, r2 = np.exp(1j * e1.angle), np.exp(1j * e2.angle)
-    return float(np.max(-_support(e2.a, e2.b, e2.zc, r2, -n) - _support(e1.a, e1.b, e1.zc, r1, n)))
+    return float(lower_bounds(e1.a, e1.b, np.array(e1.zc), r1, e2.a, e2.b, np.array(e2.zc), r2, samples))
+
+
+def lower_bounds(a1: float, b1: float, z1: NDArray, r1: NDArray, a2: float, b2: float, z2: NDArray, r2: NDArray,
+                 samples: int = 24) -> NDArray:
+    """:func:`distance_lower_bound` of many pairs at once: centroids ``z`` and frame rotations ``r``
+    (``exp(i angle)``) as complex arrays of one shape; returns the bounds, of that shape.
+
+    Examples
+    --------
+    >>> lower_bounds(2.0, 1.0, np.zeros(2, complex), np.ones(2), 2.0, 1.0, np.array([5.0, 3.0 + 0j]), np.ones(2)).round(6).tolist()
+    [1.0, -1.0]
+    """
+    z1, r1, z2, r2 = (np.asarray(v, dtype=complex)[..., None] for v in (z1, r1, z2, r2))
+    t = 2.0 * np.pi * np.arange(samples) / samples
+    n = np.concatenate(np.broadcast_arrays(z2 - z1, _boundary(a2, b2, z2, r2, t[:: samples // 4]) - z1), axis=-1)
+    ok = np.abs(n) > 0
+    n = np.where(ok, n / np.where(ok, np.abs(n), 1.0), 1.0)
+    lb = -_support(a2, b2, z2, r2, -n) - _support(a1, b1, z1, r1, n)
+    return np.max(np.where(ok, lb, -np.inf), axis=-1)

@@ -7,10 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
 from gaitopt.physics import se2
+from gaitopt.physics.reconstruct import reconstruct
+
+#: the methods :func:`simulate` offers: the Magnus quadrature and scipy's ``solve_ivp`` (the reference)
+METHODS = ("magnus", "RK45", "DOP853", "Radau", "LSODA")
 
 
 @dataclass
@@ -18,11 +21,35 @@ class ShapePath:
     """A prescribed shape path ``theta(t)`` with its rate ``theta'(t)``.
 
     Build one from samples with :meth:`from_samples` (cubic spline, periodic when the first
-    and last shapes coincide) or from two callables.
+    and last shapes coincide) or from two callables.  ``vectorized`` says the callables map
+    times (m,) to shapes (m, 2) (otherwise they are called once per time); ``breaks`` are times
+    where the path is not smooth (a spline's knots), which integration steps do not cross.
+
+    Examples
+    --------
+    >>> p = ShapePath(lambda t: np.array([t, 0.0]), lambda t: np.array([1.0, 0.0]))
+    >>> p.theta_at(np.array([0.5, 1.0])).tolist()
+    [[0.5, 0.0], [1.0, 0.0]]
     """
 
     theta: Callable[[float], NDArray]
     dtheta: Callable[[float], NDArray]
+    vectorized: bool = False
+    breaks: NDArray | None = None
+
+    def theta_at(self, t: ArrayLike) -> NDArray:
+        """Shapes at the times ``t`` (m,), shape (m, 2)."""
+        return self._at(self.theta, t)
+
+    def dtheta_at(self, t: ArrayLike) -> NDArray:
+        """Shape rates at the times ``t`` (m,), shape (m, 2)."""
+        return self._at(self.dtheta, t)
+
+    def _at(self, f: Callable, t: ArrayLike) -> NDArray:
+        t = np.asarray(t, dtype=float).reshape(-1)
+        if self.vectorized:
+            return np.asarray(f(t), dtype=float).reshape(t.size, 2)
+        return np.array([np.asarray(f(tk), dtype=float).reshape(2) for tk in t]).reshape(t.size, 2)
 
     @classmethod
     def from_samples(cls, t: ArrayLike, theta: ArrayLike, periodic: bool | None = None) -> ShapePath:
@@ -43,12 +70,12 @@ class ShapePath:
             th[-1] = th[0]
         sp = CubicSpline(t, th, axis=0, bc_type="periodic" if periodic else "not-a-knot")
         dsp = sp.derivative()
-        return cls(sp, dsp)
+        return cls(sp, dsp, vectorized=True, breaks=t)
 
     @classmethod
     def from_spline(cls, spline) -> ShapePath:
-        """From any scipy spline-like object with a ``derivative()`` method."""
-        return cls(spline, spline.derivative())
+        """From any scipy spline-like object with a ``derivative()`` method (vectorised over times)."""
+        return cls(spline, spline.derivative(), vectorized=True, breaks=getattr(spline, "x", None))
 
 
 def _as_path(theta) -> ShapePath:
@@ -68,7 +95,8 @@ def simulate(
     s0: ArrayLike = (0.0, 0.0, 0.0),
     rtol: float = 1e-10,
     atol: float = 1e-12,
-    method: str = "DOP853",
+    method: str = "magnus",
+    progress: Callable[[float], None] | None = None,
 ) -> NDArray:
     """Integrate the middle link's pose for a prescribed shape path.
 
@@ -85,6 +113,18 @@ def simulate(
         callables, or a scipy spline.
     s0
         Initial pose (x, y, beta).
+    rtol, atol
+        Accuracy.  For ``"magnus"`` (:func:`gaitopt.physics.reconstruct.reconstruct`) relative
+        to the motion: translation errors at most ``rtol`` times the distance travelled plus
+        ``atol``, heading errors at most ``rtol`` times ``min(angle turned, 1)`` plus ``atol``;
+        for the scipy methods ``solve_ivp``'s per-component tolerances.
+    method
+        ``"magnus"`` (default: error-controlled Lie-group quadrature with batched connection
+        calls) or a ``scipy.integrate.solve_ivp`` method (``"DOP853"``, ``"RK45"``, ...), the
+        reference.
+    progress
+        Optional callable given the fraction done (``"magnus"`` only), e.g. for
+        :class:`gaitopt.io.progress.Progress`.
 
     Returns
     -------
@@ -108,6 +148,14 @@ def simulate(
         path = ShapePath.from_samples(t, theta)
     else:
         path = _as_path(theta)
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if not (np.isfinite(rtol) and rtol > 0 and np.isfinite(atol) and atol >= 0):
+        raise ValueError(f"rtol must be positive and atol non-negative (both finite), got {rtol!r}, {atol!r}")
+    if method == "magnus":
+        return reconstruct(model, path, t, np.asarray(s0, dtype=float), rtol=rtol, atol=atol, progress=progress)[0]
+
+    from scipy.integrate import solve_ivp  # the reference methods only (its import is not free)
 
     def rhs(tt, s):
         th = np.asarray(path.theta(tt), dtype=float)
@@ -139,4 +187,4 @@ def loop46(delta: float = 0.0, center: ArrayLike = (-1.5, 1.5), radius: float = 
         a = np.asarray(t, dtype=float) + delta
         return np.stack([-radius * np.sin(a), -radius * np.cos(a)], axis=-1)
 
-    return ShapePath(th, dth)
+    return ShapePath(th, dth, vectorized=True)

@@ -63,14 +63,21 @@ def exp(xi: ArrayLike) -> NDArray:
     Paper eq. (4.4) ``beta = omega``; the translation is the one that matches our
     reconstruction equation ``s' = s xi`` (counterclockwise beta).  The paper's printed
     (4.5) has the opposite sign on the cross terms (a clockwise convention); only (4.4) is used
-    in the paper, so nothing downstream depends on that difference.
+    in the paper, so nothing downstream depends on that difference.  Vectorised over leading
+    axes (twists ``(..., 3)``).
+
+    Examples
+    --------
+    >>> (exp([[1.0, 0.0, 0.0], [0.0, 0.0, np.pi]]).round(10) + 0.0).tolist()
+    [[1.0, 0.0, 0.0], [0.0, 0.0, 3.1415926536]]
     """
-    u, v, w = np.asarray(xi, dtype=float)
-    if abs(w) < 1e-12:
-        return np.array([u - 0.5 * w * v, v + 0.5 * w * u, w])
-    return np.array(
-        [(u * np.sin(w) + v * (np.cos(w) - 1.0)) / w, (u * (1.0 - np.cos(w)) + v * np.sin(w)) / w, w]
-    )
+    xi = np.asarray(xi, dtype=float)
+    u, v, w = xi[..., 0], xi[..., 1], xi[..., 2]
+    small = np.abs(w) < 1e-12
+    ws = np.where(small, 1.0, w)
+    a = np.where(small, 1.0, np.sin(ws) / ws)  # sin(w)/w
+    b = np.where(small, 0.5 * w, 2.0 * np.sin(0.5 * ws) ** 2 / ws)  # (1 - cos(w))/w without cancellation
+    return np.stack([a * u - b * v, b * u + a * v, w], axis=-1)
 
 
 def log(pose: ArrayLike) -> NDArray:

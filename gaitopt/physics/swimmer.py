@@ -25,8 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gaitopt.physics import se2
-from gaitopt.physics.bem import DEFAULT_TOL, OverlapError, added_mass, auto_terms, isolated_added_mass
-from gaitopt.physics.distance import distance_lower_bound, ellipse_distances
+from gaitopt.physics.bem import DEFAULT_TOL, OverlapError, added_mass, added_masses, auto_terms, isolated_added_mass
+from gaitopt.physics.distance import distance_lower_bound, ellipse_distances, lower_bounds
 from gaitopt.physics.geometry import Ellipse, link_poses, link_velocity_jacobian, rigid_inertia
 
 HYDRODYNAMICS = ("coupled", "decoupled")
@@ -34,8 +34,32 @@ HYDRODYNAMICS = ("coupled", "decoupled")
 DEFAULT_CLEARANCE_FACTOR = 0.5
 
 
+#: allowed ranges of the body's parameters (``aspect_ratio`` above 100 is beyond the BEM's terms;
+#: ``hinge_gap`` also bounds the clearance, :attr:`Swimmer.max_clearance`)
+PARAMETER_RANGES = {"semi_major": (1e-3, 1e3), "aspect_ratio": (1.0, 100.0), "hinge_gap": (0.0, 1e4), "rho": (1e-6, 1e6)}
+#: largest hinge gap, in semi-major axes
+MAX_HINGE_GAP = 10.0
+
+
 class InvalidShapeError(ValueError):
     """A shape at which two links overlap or come closer than the clearance."""
+
+
+class SwimmerParameterError(ValueError):
+    """A body parameter outside its allowed range: ``name``, ``value`` and what is allowed.
+
+    Examples
+    --------
+    >>> try:
+    ...     Swimmer(semi_major=1e-300)
+    ... except SwimmerParameterError as err:
+    ...     print(err.name, "|", err)
+    semi_major | semi_major = 1e-300: a finite number in [0.001, 1000] is allowed
+    """
+
+    def __init__(self, name: str, value, allowed: str) -> None:
+        super().__init__(f"{name} = {value!r}: {allowed}")
+        self.name, self.value, self.allowed = name, value, allowed
 
 
 @dataclass(frozen=True)
@@ -81,21 +105,38 @@ class Swimmer:
 
     def __post_init__(self) -> None:
         if self.links not in (2, 3):
-            raise ValueError(f"links must be 2 or 3, got {self.links!r}")
+            raise SwimmerParameterError("links", self.links, "2 or 3 is allowed")
         if self.hydrodynamics not in HYDRODYNAMICS:
-            raise ValueError(f"hydrodynamics must be one of {HYDRODYNAMICS}, got {self.hydrodynamics!r}")
-        for name in ("semi_major", "aspect_ratio", "rho"):
+            raise SwimmerParameterError("hydrodynamics", self.hydrodynamics, f"one of {HYDRODYNAMICS} is allowed")
+        for name, (lo, hi) in PARAMETER_RANGES.items():
             v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be positive and finite, got {v!r}")
-        if self.aspect_ratio < 1:
-            raise ValueError(f"aspect_ratio must be >= 1, got {self.aspect_ratio!r}")
-        if not (np.isfinite(self.hinge_gap) and self.hinge_gap >= 0):
-            raise ValueError(f"hinge_gap must be >= 0, got {self.hinge_gap!r}")
+            if not (isinstance(v, (int, float, np.floating, np.integer)) and lo <= v <= hi):
+                raise SwimmerParameterError(name, v, f"a finite number in [{lo:g}, {hi:g}] is allowed")
+        if self.hinge_gap > MAX_HINGE_GAP * self.semi_major:
+            raise SwimmerParameterError("hinge_gap", self.hinge_gap, f"at most {MAX_HINGE_GAP:g} semi_major is allowed")
         if self.clearance is None:
             object.__setattr__(self, "clearance", DEFAULT_CLEARANCE_FACTOR * self.b)
-        if not (np.isfinite(self.clearance) and self.clearance >= 0):
-            raise ValueError(f"clearance must be >= 0, got {self.clearance!r}")
+        if not (isinstance(self.clearance, (int, float, np.floating, np.integer)) and np.isfinite(self.clearance)
+                and self.clearance >= 0):
+            raise SwimmerParameterError("clearance", self.clearance, "a finite number >= 0 is allowed")
+        if not self.clearance < self.max_clearance:
+            raise SwimmerParameterError(
+                "clearance", self.clearance,
+                f"no shape keeps the links that far apart: the largest gap (at the straight shape) is "
+                f"{self.max_clearance:.4g}; a clearance below it is allowed",
+            )
+
+    @property
+    def max_clearance(self) -> float:
+        """The largest gap any shape allows between the closest two links: the straight shape's
+        (exact ellipse distances; each hinged pair is farthest apart straight).
+
+        Examples
+        --------
+        >>> Swimmer(hydrodynamics="decoupled").max_clearance  # twice the hinge gap
+        4.0
+        """
+        return float(self.min_distances(np.zeros(2)))
 
     # -- geometry ---------------------------------------------------------------------------
     @property
@@ -338,12 +379,79 @@ class Swimmer:
     def connection(self, theta: ArrayLike, check: bool = True) -> NDArray:
         """Local connection ``A(theta)``, shape (..., 3, 2); rows (u, v, omega), columns th1, th2.
 
-        The middle link's body velocity is ``xi = -A(theta) theta'`` (eq. 2.9).
+        The middle link's body velocity is ``xi = -A(theta) theta'`` (eq. 2.9).  Many shapes
+        (..., 2) are evaluated as one batch: the link poses, the clearance check and the BEM's
+        term counts vectorised over the shapes (:func:`gaitopt.physics.bem.added_masses`), then
+        one BEM solve per shape; each result equals the one-shape call.
+
+        Examples
+        --------
+        >>> sw = Swimmer(hydrodynamics="decoupled")
+        >>> th = np.array([[0.3, -0.2], [1.0, 1.0]])
+        >>> bool(np.array_equal(sw.connection(th)[1], sw.connection(th[1])))
+        True
         """
         th = np.asarray(theta, dtype=float)
-        if th.ndim > 1:
-            return np.stack([self.connection(t, check) for t in th.reshape(-1, 2)]).reshape(th.shape[:-1] + (3, 2))
-        return self.connection_from_inertia(th, self.total_inertia(th, check))
+        if th.shape[-1:] != (2,):
+            raise ValueError(f"theta must have shape (..., 2), got {th.shape}")
+        flat = th.reshape(-1, 2)
+        if check:
+            self.check_shapes(flat)
+        poses = link_poses(flat, self.l, self.links)  # (m, links, 3)
+        try:
+            I = self.body_inertia() + self._fluid_added_masses(poses)
+        except OverlapError as err:
+            t = flat[getattr(err, "index", 0)]
+            raise InvalidShapeError(f"invalid shape theta=({t[0]:.6g}, {t[1]:.6g}): {err}") from None
+        B = self._B_batch(poses)
+        BtI = np.swapaxes(B, -1, -2) @ I
+        A = np.linalg.solve(BtI @ B, BtI @ link_velocity_jacobian(self.l, self.links))  # eqs. (2.8), (2.9)
+        return A.reshape(th.shape[:-1] + (3, 2))
+
+    def check_shapes(self, theta: ArrayLike) -> None:
+        """:meth:`check_shape` of every shape (m, 2), the gaps vectorised; raises for the first invalid one.
+
+        Examples
+        --------
+        >>> sw = Swimmer(hydrodynamics="decoupled")
+        >>> sw.check_shapes([[0.0, 0.0], [0.5, -0.5]])  # both valid: nothing happens
+        >>> try:
+        ...     sw.check_shapes([[0.0, 0.0], [3.0, -3.0]])
+        ... except InvalidShapeError as err:
+        ...     print(err)
+        invalid shape theta=(3, -3): links 1 and 2 overlap
+        """
+        th = np.asarray(theta, dtype=float).reshape(-1, 2)
+        if th.shape[0] == 1:
+            return self.check_shape(th[0])
+        finite = np.all(np.isfinite(th), axis=1)
+        poses = link_poses(th[finite], self.l, self.links)
+        z, r = poses[..., 0] + 1j * poses[..., 1], np.exp(1j * poses[..., 2])
+        near = np.zeros(int(finite.sum()), dtype=bool)
+        for i, j in self.link_pairs():  # the cheap certified bound first, as check_shape
+            near |= lower_bounds(self.a, self.b, z[:, i - 1], r[:, i - 1], self.a, self.b, z[:, j - 1], r[:, j - 1]) < self.clearance
+        suspect = ~finite
+        suspect[finite] = near
+        for k in np.flatnonzero(suspect):  # the one-shape check decides (and words the error)
+            self.check_shape(th[k])
+
+    def _fluid_added_masses(self, poses: NDArray) -> NDArray:
+        """Fluid added masses (m, 3n, 3n) of the links at body-frame link poses (m, n, 3)."""
+        if self.hydrodynamics == "decoupled":
+            return np.broadcast_to(self.fluid_added_mass((0.0, 0.0)), (poses.shape[0], 3 * self.links, 3 * self.links))
+        return added_masses(self.a, self.b, poses[..., 0] + 1j * poses[..., 1], poses[..., 2], self.rho, self.tol)
+
+    @staticmethod
+    def _B_batch(poses: NDArray) -> NDArray:
+        """``B = [Ad_{x_j^-1}]`` (m, 3n, 3) from link poses (m, n, 3), vectorised :meth:`_B_Z`."""
+        x, y, beta = poses[..., 0], poses[..., 1], poses[..., 2]
+        c, s = np.cos(beta), np.sin(beta)
+        # Ad of x^-1 = (-(c x + s y), s x - c y, -beta): [[c, s, s x - c y], [-s, c, c x + s y], [0, 0, 1]]
+        B = np.zeros(poses.shape[:-1] + (3, 3))
+        B[..., 0, 0], B[..., 0, 1], B[..., 0, 2] = c, s, s * x - c * y
+        B[..., 1, 0], B[..., 1, 1], B[..., 1, 2] = -s, c, c * x + s * y
+        B[..., 2, 2] = 1.0
+        return B.reshape(poses.shape[0], -1, 3)
 
     def locked_inertia(self, theta: ArrayLike, check: bool = True) -> NDArray:
         """Locked inertia ``I_loc = B^T I B`` (eq. 2.8)."""
@@ -391,13 +499,22 @@ class Swimmer:
             out.append(dB)
         return out
 
-    def connection_and_derivatives(self, theta: ArrayLike, check: bool = True):
-        """``A``, ``dA/dth1``, ``dA/dth2`` at one shape.
+    def connection_and_derivatives(self, theta: ArrayLike, check: bool = True, metric: bool = False):
+        """``A``, ``dA/dth1``, ``dA/dth2`` at one shape (and ``M_r`` with ``metric=True``).
 
         The derivatives are exact derivatives of the discrete connection: the BEM system is
         differentiated along the links' motions (:func:`gaitopt.physics.bem.added_mass` with
         ``motions``), and ``B`` analytically; then
-        ``dA = I_loc^-1 (dB^T I Z + B^T dI Z - dI_loc A)``.
+        ``dA = I_loc^-1 (dB^T I Z + B^T dI Z - dI_loc A)``.  With ``metric``, the reduced metric
+        ``M_r = Z^T I Z - (B^T I Z)^T A`` from the same inertia (one BEM solve for all four, as
+        :meth:`metric`).
+
+        Examples
+        --------
+        >>> sw = Swimmer(hydrodynamics="decoupled")
+        >>> A, dA1, dA2, M = sw.connection_and_derivatives([0.3, -0.2], metric=True)
+        >>> bool(np.allclose(M, sw.metric([0.3, -0.2])))
+        True
         """
         th = np.asarray(theta, dtype=float)
         if check:
@@ -413,13 +530,18 @@ class Swimmer:
             dMf = [np.zeros_like(Mf), np.zeros_like(Mf)]
         I = self.body_inertia() + Mf
         B, Z = self._B_Z(th)
-        Iloc = B.T @ I @ B
-        A = np.linalg.solve(Iloc, B.T @ I @ Z)
+        IB, IZ = I @ B, I @ Z
+        Iloc = B.T @ IB  # eq. (2.8)
+        BtIZ = B.T @ IZ
+        A = np.linalg.solve(Iloc, BtIZ)  # eq. (2.9)
         out = [A]
         for dB, dI in zip(self._dB(th), dMf):
-            dIloc = dB.T @ I @ B + B.T @ dI @ B + B.T @ I @ dB
-            out.append(np.linalg.solve(Iloc, dB.T @ I @ Z + B.T @ dI @ Z - dIloc @ A))
-        return out[0], out[1], out[2]
+            dIloc = dB.T @ IB + B.T @ dI @ B + IB.T @ dB
+            out.append(np.linalg.solve(Iloc, dB.T @ IZ + B.T @ dI @ Z - dIloc @ A))
+        if not metric:
+            return out[0], out[1], out[2]
+        Mr = Z.T @ IZ - BtIZ.T @ A
+        return out[0], out[1], out[2], 0.5 * (Mr + Mr.T)
 
     def curvature(self, theta: ArrayLike, check: bool = True) -> NDArray:
         """Curvature ``gamma(theta)`` of eq. (4.2)-(4.3), shape (..., 3), order (u, v, omega)."""

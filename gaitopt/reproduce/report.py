@@ -24,8 +24,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from gaitopt.errors import UserError
-from gaitopt.io.atomic import write_json
+from gaitopt.io.atomic import output_set, write_json
 from gaitopt.io.progress import Progress
 from gaitopt.plotting.common import set_fast
 from gaitopt.reproduce.sections_connection import coupling_section, from_straight_section, loop_section, maps_section
@@ -69,25 +68,21 @@ def run(out: str | Path = "results", quick: bool = False, grid: int | None = Non
     >>> run("/tmp/repro", quick=True, grid=7, progress=False)  # doctest: +SKIP
     """
     s = Settings.make(quick, grid)
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"out: {str(out)!r} is an existing file; a directory (created if missing) is required")
-    fig_dir = out / "report"
-    try:
-        fig_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise UserError(f"out: {str(out)!r}: cannot create the directory ({err.strerror})") from None
     bar = Progress(total=PROGRESS_TOTAL, enabled=progress)
-    ctx = Context(out, fig_dir, s, bar)
-    t0 = time.monotonic()
-    was_fast = set_fast(s.quick)
-    try:
-        for section in SECTIONS:
-            section(ctx)
-    finally:
-        set_fast(was_fast)  # the draft mode is this run's, not the process's
-    ctx.results["runtime_s"] = time.monotonic() - t0
-    write_json(ctx.path("results.json"), {"settings": s.as_json(), "results": ctx.results, "claims": ctx.claims})
-    write_report(ctx)
+    # REPORT.md and report/ are one output set: staged, swapped in at the end (previous or new, never a mix)
+    with output_set(out, "out") as stage:
+        fig_dir = stage / "report"
+        fig_dir.mkdir()
+        ctx = Context(stage, fig_dir, s, bar)
+        t0 = time.monotonic()
+        was_fast = set_fast(s.quick)
+        try:
+            for section in SECTIONS:
+                section(ctx)
+        finally:
+            set_fast(was_fast)  # the draft mode is this run's, not the process's
+        ctx.results["runtime_s"] = time.monotonic() - t0
+        write_json(ctx.path("results.json"), {"settings": s.as_json(), "results": ctx.results, "claims": ctx.claims})
+        write_report(ctx)
     bar.close()
     return ctx.results

@@ -16,10 +16,21 @@ import time
 import numpy as np
 from numpy.typing import NDArray
 
+from gaitopt.errors import UserError
 from gaitopt.physics.motion import loop46, simulate
 from gaitopt.surrogate.distances import pair_distances
 from gaitopt.surrogate.sampling import sample_physics
 from gaitopt.surrogate.table import Table
+
+#: fewest test shapes of an accuracy check (two in each third of :func:`accuracy_shapes`)
+MIN_SAMPLES = 6
+
+
+def _check_samples(samples) -> int:
+    """``samples`` as an int, or a one-line :class:`UserError` naming it."""
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < MIN_SAMPLES:
+        raise UserError(f"samples = {samples!r}: an integer >= {MIN_SAMPLES} is allowed (a third uniform, a third near each contact)")
+    return int(samples)
 
 
 def accuracy_shapes(table: Table, samples: int, seed: int = 0, box: float = 2.6) -> NDArray:
@@ -86,7 +97,7 @@ def check_accuracy(
     >>> check_accuracy(tab, samples=6, workers=1, progress=False)["samples"]
     6
     """
-    th = accuracy_shapes(table, samples, seed, box)
+    th = accuracy_shapes(table, _check_samples(samples), seed, box)
     A, G, M = sample_physics(table.swimmer, th, workers, executor, progress, "accuracy check: BEM")
     s = table.surrogate()
     dA, dG, dM = s.connection(th) - A, s.curvature(th) - G, s.metric(th) - M
@@ -132,8 +143,9 @@ def _distance_errors(table: Table, samples: int, seed: int) -> dict:
         for side, lo, hi in (("feasible", sw.clearance, sw.clearance + sw.b), ("infeasible", 0.0, sw.clearance)):
             sel = (d[:, k] >= lo) & (d[:, k] < hi)
             th = cand[sel][:samples]
-            err = np.abs(dist(th)[:, k] - d[sel][:samples, k])
-            row[side] = {"shapes": int(len(th)), "max": float(err.max()), "rms": float(np.sqrt(np.mean(err**2)))}
+            err = np.abs(dist(th)[:, k] - d[sel][:samples, k]) if len(th) else np.zeros(0)
+            row[side] = {"shapes": int(len(th)), "max": float(err.max()) if err.size else None,
+                         "rms": float(np.sqrt(np.mean(err**2))) if err.size else None}
         out[f"{i}{j}"] = row
     return out
 
@@ -162,6 +174,7 @@ def accuracy_report(table: Table, samples: int = 400, seed: int = 0, workers=Non
     (:func:`check_accuracy`), the exact pair distances near contact, and the net motion of
     loop (4.6) simulated with both models (``gaitopt table check``)."""
     t0 = time.perf_counter()
+    _check_samples(samples)
     acc = check_accuracy(table, samples=samples, seed=seed, workers=workers, progress=progress)
     dd = _distance_errors(table, samples, seed)
     loop = _loop46_comparison(table)
@@ -196,6 +209,11 @@ _INTRO = (
 )
 
 
+def _e(stats: dict | None, key: str = "max") -> str:
+    """``stats[key]`` as ``1.23e-06``, or ``-`` where there were no shapes."""
+    return "-" if stats is None or stats.get(key) is None else f"{stats[key]:.2e}"
+
+
 def _connection_rows(reports: list[dict]) -> list[str]:
     """The table of ``A``, ``gamma``, ``M_r`` errors, one row per report."""
     out = [
@@ -208,9 +226,9 @@ def _connection_rows(reports: list[dict]) -> list[str]:
         grid = f"{g['shape'][0]}x{g['shape'][1]}, step {g['actual_step']:.4g}" + "".join(f" + {p['shape'][0]}x{p['shape'][1]} patch" for p in r["patches"])
         out.append(
             f"| {r['swimmer']['links']}-link {r['swimmer']['hydrodynamics']} | {grid} | {r['build_seconds']:.0f} s | "
-            f"{a['samples']} ({a['near_boundary']} / {a['near_12']}) | {a['A']['max']:.2e} | {a['A']['rms']:.2e} | {a['A_near_boundary']['max']:.2e} | "
-            f"{a['A_near_12']['max']:.2e} | "
-            f"{a['gamma']['max']:.2e} | {a['gamma']['rms']:.2e} | {a['metric']['max']:.2e} |"
+            f"{a['samples']} ({a['near_boundary']} / {a['near_12']}) | {_e(a['A'])} | {_e(a['A'], 'rms')} | {_e(a['A_near_boundary'])} | "
+            f"{_e(a['A_near_12'])} | "
+            f"{_e(a['gamma'])} | {_e(a['gamma'], 'rms')} | {_e(a['metric'])} |"
         )
     return out
 
@@ -221,7 +239,7 @@ def _distance_rows(reports: list[dict]) -> list[str]:
     for r in reports:
         for pair, sides in r["distances_near_clearance"].items():
             for side, v in sides.items():
-                out.append(f"| {r['swimmer']['links']}-link | ({pair[0]}, {pair[1]}) | {side} | {v['shapes']} | {v['max']:.2e} | {v['rms']:.2e} |")
+                out.append(f"| {r['swimmer']['links']}-link | ({pair[0]}, {pair[1]}) | {side} | {v['shapes']} | {_e(v)} | {_e(v, 'rms')} |")
     return out
 
 

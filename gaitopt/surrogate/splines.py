@@ -32,6 +32,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import RectBivariateSpline
 
+from gaitopt.surrogate.jets import Basis, curve_jet, leibniz, multi_indices, rotate_jet, tensor_jet
+
 
 def metric_pack(M: ArrayLike) -> NDArray:
     """The three independent entries ``(M11, M21, M22)`` of symmetric 2x2 matrices ``(..., 2, 2)``.
@@ -114,6 +116,12 @@ class GridSpline:
         flat = self.coeffs.transpose(1, 0, 2).ravel()  # value fastest, then x, then y
         return ca.Function.bspline(name, [self.tx.tolist(), self.ty.tolist()], flat.tolist(), [3, 3], self.m, {})
 
+    def jet(self, p: ArrayLike, order: int) -> NDArray:
+        """All partial derivatives up to ``order`` at points (P, 2): (n, P, m) (:mod:`gaitopt.surrogate.jets`)."""
+        if getattr(self, "_basis", None) is None:
+            self._basis = (Basis(self.tx), Basis(self.ty))
+        return tensor_jet(*self._basis, self.coeffs, p, order)
+
 
 def rotated(theta: ArrayLike) -> NDArray:
     """Patch coordinates ``(p, q) = (theta2 - theta1, theta1 + theta2)`` of shapes (..., 2)."""
@@ -163,6 +171,13 @@ class Bump:
         import casadi as ca
 
         return ca.Function.bspline(name, [self.t.tolist()], self.c.tolist(), [3], 1, {})
+
+    def jet(self, x: ArrayLike, order: int) -> NDArray:
+        """Derivatives ``0..order`` at ``x``: (order + 1, P), zero outside ``(x0, x3)``."""
+        x = np.asarray(x, dtype=float)
+        if getattr(self, "_basis", None) is None:
+            self._basis = Basis(self.t)
+        return curve_jet(self._basis, self.c, x, order) * ((x > self.ramp[0]) & (x < self.ramp[3]))
 
 
 class Patch:
@@ -237,6 +252,31 @@ class PatchedSpline:
             dw = sgn * wp[k] + wq[k]
             res[k] += dw[:, None] * (fk - f0[k]) + w[k, None] * (dfk - self.base(flat[k], dx, dy))
         return res.reshape(out.shape)
+
+    def jet(self, theta: ArrayLike, order: int) -> NDArray:
+        """All partial derivatives up to ``order`` in ``theta`` at shapes (P, 2): (n, P, m).
+
+        The blend ``f0 + sum_k w_k (f_k - f0)`` by the product rule, each patch's part computed
+        in its ``(p, q)`` and rotated to ``theta`` (:func:`gaitopt.surrogate.jets.rotate_jet`);
+        only the shapes inside a patch's support evaluate it.
+        """
+        th = np.asarray(theta, dtype=float).reshape(-1, 2)
+        out = self.base.jet(th, order)
+        if not self.patches:
+            return out
+        f0 = out.copy()
+        pq = rotated(th)
+        mi = multi_indices(order)
+        for pt in self.patches:
+            (p0, *_, p3), (q0, *_, q3) = pt.bp.ramp, pt.bq.ramp
+            k = np.nonzero((pq[:, 0] > p0) & (pq[:, 0] < p3) & (pq[:, 1] > q0) & (pq[:, 1] < q3))[0]
+            if k.size == 0:
+                continue
+            wp, wq = pt.bp.jet(pq[k, 0], order), pt.bq.jet(pq[k, 1], order)
+            W = np.repeat(np.stack([wp[a] * wq[b] for a, b in mi])[..., None], out.shape[2], axis=2)
+            blend = rotate_jet(leibniz(W, pt.spline.jet(pq[k], order), order), order)
+            out[:, k] += blend - leibniz(rotate_jet(W, order), f0[:, k], order)
+        return out
 
     def casadi(self, name: str):
         """A CasADi Function ``theta (2x1) -> (m x 1)``."""
@@ -360,6 +400,38 @@ class Surrogate:
         """
         need = self.clearance_required if required is None else required
         return np.min(self.distances(theta), axis=-1) - need
+
+    def jet(self, field: str, theta: ArrayLike, order: int) -> NDArray:
+        """Jet of ``field`` (``"A"`` column-major, ``"gamma"``, ``"metric"`` as ``(M11, M21, M22)``,
+        ``"distance"``) at shapes (P, 2): (n, P, m), the multi-indices of :func:`gaitopt.surrogate.jets.multi_indices`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> g = np.linspace(-1.0, 1.0, 6)
+        >>> A = np.zeros((6, 6, 3, 2)); A[..., 2, 0] = np.linspace(0.0, 1.0, 6)[:, None]  # A_20 = (theta1 + 1) / 2
+        >>> s = Surrogate(g, g, A, np.zeros((6, 6, 3)), np.tile(np.eye(2), (6, 6, 1, 1)))
+        >>> s.jet("A", [[0.0, 0.0]], 1)[:, 0, 2].round(12).tolist()  # value, d/dtheta1, d/dtheta2
+        [0.5, 0.5, 0.0]
+        """
+        th = np.asarray(theta, dtype=float).reshape(-1, 2)
+        if field != "distance":
+            return {"A": self._A, "gamma": self._gamma, "metric": self._M}[field].jet(th, order)
+        dist = self._distance
+        if hasattr(dist, "jet"):  # one spline of all pairs (a GridSpline)
+            return dist.jet(th, order)
+        if dist is None or not hasattr(dist, "splines"):
+            raise RuntimeError("this surrogate has no distance splines (build it from a table)")
+        mi = multi_indices(order)
+        out = np.zeros((len(mi), th.shape[0], len(dist.splines)))
+        for c, (sp, var) in enumerate(zip(dist.splines, dist.variables)):
+            if len(var) == 2:
+                out[:, :, c] = sp.jet(th, order)[..., 0]
+                continue
+            for i, ab in enumerate(mi):
+                if ab[1 - var[0]] == 0:
+                    out[i, :, c] = sp(th[:, var[0]], nu=ab[var[0]])
+        return out
 
     # -- CasADi face --------------------------------------------------------------------------
     def casadi(self):

@@ -4,7 +4,11 @@
 exactly, else the on-disk cache (``$GAITOPT_CACHE`` or ``~/.cache/gaitopt``), else it builds
 (:func:`gaitopt.surrogate.build.build_table`) and caches.  Files are keyed by a hash of everything
 the values depend on (:func:`gaitopt.surrogate.table.table_key`); a file whose stored key or
-checksum does not match is reported with a warning and rebuilt, never used.
+checksum does not match, or that cannot be read at all (a truncated download), is reported with
+a warning and rebuilt, never used.  A build is announced on stderr with its estimated time
+before it starts, and refused (a one-line :class:`~gaitopt.errors.UserError`) inside
+:func:`builds_allowed` ``(False)`` (the commands' ``--no-build``); the cache folder is checked
+before a build, not after it.
 :func:`surrogate_for` is the surrogate the optimiser, the inspection gaits and the tracker use.
 """
 
@@ -12,13 +16,18 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+import sys
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
+from gaitopt.errors import UserError
+from gaitopt.io.atomic import check_output_dir
 from gaitopt.physics.swimmer import Swimmer
-from gaitopt.surrogate.build import build_table
+from gaitopt.surrogate.build import build_table, estimate_build_seconds
 from gaitopt.surrogate.splines import Surrogate
 from gaitopt.surrogate.table import DEFAULT_RANGE, DEFAULT_STEP, Table, TableFileError, table_key
 
@@ -27,10 +36,47 @@ DATA_DIR = Path(__file__).resolve().parents[1] / "data"
 SHIPPED = {"three_link_coupled.npz": dict(links=3), "two_link_coupled.npz": dict(links=2)}
 
 
-def cache_dir() -> Path:
-    """Folder of cached tables: ``$GAITOPT_CACHE`` or ``~/.cache/gaitopt``."""
+#: whether :func:`get_table` may build a table (:func:`builds_allowed`)
+_BUILDS = {"allowed": True}
+
+
+def cache_dir(writable: bool = False) -> Path:
+    """Folder of cached tables: ``$GAITOPT_CACHE`` or ``~/.cache/gaitopt``.
+
+    With ``writable``, checked first (a one-line :class:`~gaitopt.errors.UserError` naming
+    ``GAITOPT_CACHE`` if it is a file, lies below one or cannot be written), as before a build.
+
+    Examples
+    --------
+    >>> cache_dir().name in ("gaitopt", os.path.basename(os.environ.get("GAITOPT_CACHE", "")))
+    True
+    """
     env = os.environ.get("GAITOPT_CACHE")
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "gaitopt"
+    path = Path(env).expanduser() if env else Path.home() / ".cache" / "gaitopt"
+    if writable:
+        check_output_dir(path, "GAITOPT_CACHE" if env else "the table cache folder")
+    return path
+
+
+@contextmanager
+def builds_allowed(allowed: bool = True) -> Iterator[None]:
+    """Within the block, :func:`get_table` builds a missing table only if ``allowed`` (else a
+    one-line :class:`~gaitopt.errors.UserError`: the commands' ``--no-build``).
+
+    Examples
+    --------
+    >>> with builds_allowed(False):
+    ...     get_table(Swimmer(hinge_gap=2.345))
+    Traceback (most recent call last):
+    ...
+    gaitopt.errors.UserError: no shipped or cached table for this swimmer ...
+    """
+    before = _BUILDS["allowed"]
+    _BUILDS["allowed"] = bool(allowed)
+    try:
+        yield
+    finally:
+        _BUILDS["allowed"] = before
 
 
 def cache_path(key: str) -> Path:
@@ -48,13 +94,24 @@ def _file_key(path: Path) -> str | None:
 
 
 def shipped_table_path(swimmer: Swimmer, theta_range=DEFAULT_RANGE, step: float = DEFAULT_STEP) -> Path | None:
-    """The shipped table file for this swimmer and grid, if one exists."""
+    """The shipped table file for this swimmer and grid, if one exists: the file whose stored key
+    matches, or the one shipped for this swimmer (:data:`SHIPPED`) even if it cannot be read, so
+    that loading it reports why (a truncated file is reported like a corrupt one)."""
     key = table_key(swimmer, theta_range, step)
-    for name in SHIPPED:
+    for name, spec in SHIPPED.items():
         path = DATA_DIR / name
-        if path.is_file() and _file_key(path) == key:
+        if path.is_file() and (_file_key(path) == key or table_key(Swimmer(**spec)) == key):
             return path
     return None
+
+
+def _build_line(swimmer: Swimmer, theta_range, step: float, workers: int | None, executor) -> str:
+    """What a build of this table is and about how long it takes (the announcement and the refusal)."""
+    sec = estimate_build_seconds(swimmer, theta_range, step, workers if executor is None else None)
+    sw = swimmer
+    return (f"no shipped or cached table for this swimmer ({sw.links} links, {sw.hydrodynamics}, a={sw.a:g}, "
+            f"a/b={sw.aspect_ratio:g}, hinge gap={sw.hinge_gap:g}, clearance={sw.clearance:g}): "
+            f"building one takes about {sec:.0f} s")
 
 
 def get_table(
@@ -76,8 +133,10 @@ def get_table(
     workers, executor, progress
         For a build, see :func:`gaitopt.surrogate.sampling.sample_physics`.
 
-    A cached file that is unreadable, fails its checksum or has another key is reported with a
-    warning and rebuilt.
+    A shipped or cached file that is unreadable, fails its checksum or has another key is
+    reported with a warning and rebuilt.  A build is announced on stderr with its estimated time;
+    inside :func:`builds_allowed` ``(False)`` it is refused with a one-line
+    :class:`~gaitopt.errors.UserError`; the cache folder is checked before the build.
 
     Examples
     --------
@@ -95,11 +154,16 @@ def get_table(
         except TableFileError as err:
             warnings.warn(f"shipped table not usable, building instead: {err}", stacklevel=2)
     path = cache_path(key)
-    if path.exists():
+    if path.is_file():
         try:
             return Table.load(path, key)
         except TableFileError as err:
             warnings.warn(f"cached table rebuilt: {err}", stacklevel=2)
+    line = _build_line(swimmer, theta_range, step, workers, executor)
+    if not _BUILDS["allowed"]:
+        raise UserError(f"{line}; refused: table builds are switched off here (no-build); build it first (gaitopt table build)")
+    cache_dir(writable=True)
+    print(f"gaitopt: {line} (cached for next time in {cache_dir()})", file=sys.stderr, flush=True)
     tab = build_table(swimmer, theta_range, step, workers=workers, executor=executor, progress=progress)
     tab.save(path)
     tab.meta["path"] = str(path)

@@ -14,10 +14,14 @@ written atomically with their key and a checksum (:meth:`Table.save`); :meth:`Ta
 raises :class:`TableFileError` for a file that is corrupt, of another format or for another
 table.  Where tables are found: :mod:`gaitopt.surrogate.store`.
 
-Mirror symmetry: reflecting the body in its x axis maps ``theta`` to ``-theta`` with
+Symmetries (:func:`symmetry_image`; tests/surrogate checks them against the BEM).  Mirror:
+reflecting the body in its x axis maps ``theta`` to ``-theta`` with
 ``A(-theta) = diag(-1, 1, 1) A(theta)``, ``gamma(-theta) = diag(1, -1, -1) gamma(theta)``,
-``M_r(-theta) = M_r(theta)`` (:data:`MIRROR_A`, :data:`MIRROR_GAMMA`; tests/surrogate checks
-this against the BEM).
+``M_r(-theta) = M_r(theta)`` (:data:`MIRROR_A`, :data:`MIRROR_GAMMA`).  Swap: turning the body
+front to back (links 1 and 2 trade places) maps ``(theta1, theta2)`` to ``(theta2, theta1)``
+with ``A(swap theta) = (diag(-1, -1, 1) A(theta)) P``, ``gamma -> diag(1, 1, -1) gamma``,
+``M_r -> P M_r P`` (``P`` swaps the two columns; :data:`SWAP_A`, :data:`SWAP_GAMMA`); the link
+pair distances are invariant (with pairs (1, 3) and (2, 3) trading places).
 """
 
 from __future__ import annotations
@@ -72,10 +76,18 @@ DIST_REFINE_1D = 16
 DIST_REFINE_2D = 2
 #: smooth fill of nodes without physics: third-difference energy within this many cells
 FILL_BAND = 6
-#: where the shipped tables live and which swimmers they are for
+#: BEM tolerance of the table samples (``Swimmer.tol`` where that is looser): its error in A is
+#: ~1e-9 of max |A| (docs/tables-and-surrogate.md), far below the spline's 2e-6 goal
+TABLE_BEM_TOL = 1e-6
+#: version of the build recipe beyond the constants here (2: swap symmetry, one BEM solve per shape)
+RECIPE = 2
 #: mirror maps (theta -> -theta) of the rows of A and gamma
 MIRROR_A = np.array([-1.0, 1.0, 1.0])
 MIRROR_GAMMA = np.array([1.0, -1.0, -1.0])
+#: swap maps ((theta1, theta2) -> (theta2, theta1): the body turned front to back) of the rows of
+#: A (whose columns swap too) and gamma; M_r's rows and columns swap
+SWAP_A = np.array([-1.0, -1.0, 1.0])
+SWAP_GAMMA = np.array([1.0, 1.0, -1.0])
 
 
 class TableFileError(ValueError):
@@ -140,6 +152,8 @@ def table_key(swimmer: Swimmer, theta_range=DEFAULT_RANGE, step: float = DEFAULT
         "bem_version": bem.BEM_VERSION,
         # the last slot held a finite-difference step, no longer used: kept so the shipped keys still match
         "bem": [bem.RATE, bem.MIN_TERMS, bem.MAX_TERMS, None],
+        "table_bem_tol": TABLE_BEM_TOL,
+        "recipe": RECIPE,
         "swimmer": swimmer.as_dict(),
         "grid": [lo, hi, step],
         "algorithm": [
@@ -160,6 +174,58 @@ def table_key(swimmer: Swimmer, theta_range=DEFAULT_RANGE, step: float = DEFAULT
     }
     text = json.dumps(payload, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def bem_swimmer(swimmer: Swimmer) -> Swimmer:
+    """The swimmer whose BEM fills a table: ``swimmer`` with ``tol = max(swimmer.tol, TABLE_BEM_TOL)``.
+
+    Examples
+    --------
+    >>> bem_swimmer(Swimmer()).tol
+    1e-06
+    """
+    return swimmer.with_(tol=max(float(swimmer.tol), TABLE_BEM_TOL))
+
+
+def symmetry_image(A: NDArray, G: NDArray, M: NDArray, mirror: bool, swap: bool) -> tuple[NDArray, NDArray, NDArray]:
+    """``A``, ``gamma``, ``M_r`` (stacked: (k, 3, 2), (k, 3), (k, 2, 2)) at the image shapes under
+    the mirror and/or the swap (module docstring).
+
+    Examples
+    --------
+    >>> sw = Swimmer(hydrodynamics="decoupled")
+    >>> th = np.array([0.4, -1.1])
+    >>> A, G, M = (v[None] for v in (sw.connection(th), sw.curvature(th), sw.metric(th)))
+    >>> bool(np.allclose(symmetry_image(A, G, M, True, True)[0][0], sw.connection(-th[::-1])))
+    True
+    """
+    if swap:
+        A, G, M = (SWAP_A[:, None] * A)[..., ::-1], SWAP_GAMMA * G, M[..., ::-1, ::-1]
+    if mirror:
+        A, G = MIRROR_A[:, None] * A, MIRROR_GAMMA * G
+    return A, G, M
+
+
+def orbits(n: int, images: list[NDArray]) -> tuple[NDArray, NDArray]:
+    """Representatives of the orbits of ``n`` nodes under a group of involutions given by their flat
+    index ``images`` (each maps node k to ``images[e][k]``; the list closed under composition).
+
+    Returns ``rep`` (the smallest index in each node's orbit) and ``via`` (the element taking the
+    representative to the node, -1 for the representatives themselves).
+
+    Examples
+    --------
+    >>> rep, via = orbits(4, [np.array([3, 2, 1, 0])])
+    >>> rep.tolist(), via.tolist()
+    ([0, 1, 1, 0], [-1, -1, 0, 0])
+    """
+    rep = np.arange(n)
+    via = np.full(n, -1)
+    for e, img in enumerate(images):
+        better = img < rep
+        rep = np.where(better, img, rep)
+        via = np.where(better, e, via)
+    return rep, via
 
 
 def physics_gap(swimmer: Swimmer) -> float:

@@ -338,7 +338,8 @@ class AdiabaticPlan:
         return self.family.dtheta(self.phase(t), self.offset(t), self.omega(t), self.offset.derivative()(t))
 
     def shape_path(self) -> ShapePath:
-        return ShapePath(self.theta, self.dtheta)
+        """The path (5.5) for the integrators: vectorised, not smooth at the interpolation knots."""
+        return ShapePath(self.theta, self.dtheta, vectorized=True, breaks=np.asarray(self.offset.x, dtype=float))
 
     def cycles(self) -> float:
         """Number of gait periods over the path, ``Phi(T) / 2 pi``."""

@@ -2,8 +2,8 @@
 
 A :class:`DesiredPath` is a C2 spline of time built from one of three sources:
 
-* a parametric curve given by two expressions in ``t`` (safe arithmetic only:
-  :func:`parse_expression`), sampled densely and interpolated by a quintic spline;
+* a parametric curve given by two expressions in ``t`` (the bounded evaluator
+  :func:`gaitopt.io.expressions.parse_expression`), sampled densely and interpolated by a quintic spline;
 * a list of points (a CSV file with columns ``x,y`` and optionally ``t``, or points inline in
   the problem file), interpolated (or smoothed) by a cubic spline in chord length or in ``t``;
 * any pair of numpy callables (:meth:`DesiredPath.from_functions`).
@@ -17,7 +17,6 @@ self-intersecting path is allowed.
 
 from __future__ import annotations
 
-import ast
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -30,80 +29,45 @@ from scipy.interpolate import BSpline, CubicSpline, make_interp_spline, make_smo
 from scipy.spatial import cKDTree
 
 from gaitopt.errors import UserError
+from gaitopt.io.expressions import parse_expression
 from gaitopt.io.toml import SectionReader, parse_number
 
-#: functions allowed in parametric path expressions
-EXPRESSION_FUNCTIONS: dict[str, Callable] = {
-    name: getattr(np, name)
-    for name in ("sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh", "tanh",
-                 "exp", "log", "sqrt", "abs", "sign", "minimum", "maximum", "hypot")
-}
-EXPRESSION_CONSTANTS = {"pi": math.pi, "e": math.e}
-_BINOPS = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.Mod)
-_UNARY = (ast.UAdd, ast.USub)
 #: fewest points a point-list path may have (a cubic spline needs 4)
 MIN_POINTS = 4
 #: samples per parametric curve (quintic spline through them)
 PARAMETRIC_SAMPLES = 2001
+#: longest path duration (time units): the runs sample the path per gait cycle, so this bounds their memory
+MAX_DURATION = 1e4
+#: longest path (length units; the paper's body is about 130 long) and largest coordinate magnitude
+MAX_LENGTH = 1e5
+MAX_COORDINATE = 1e6
 
 
-def parse_expression(text: str, where: str, variables: tuple[str, ...] = ("t",)) -> Callable[[NDArray], NDArray]:
-    """Compile an arithmetic expression in ``variables`` into a vectorised numpy function.
+def check_extent(name: str, span: float, coordinates: ArrayLike | None = None, length: float | None = None,
+                 keys: str = "") -> None:
+    """Raise a one-line :class:`UserError` when a path asks for more than the bounds allow.
 
-    Only numbers, the names in ``variables``, ``pi``, ``e``, ``+ - * / ** %`` and the functions
-    in :data:`EXPRESSION_FUNCTIONS` are allowed; anything else is a :class:`UserError` naming
-    ``where`` (e.g. ``"file.toml: path.x"``).
+    ``span`` is its duration, ``coordinates`` its points, ``length`` its arc length; ``keys``
+    names the problem-file keys that set them (for the message).  The bounds
+    (:data:`MAX_DURATION`, :data:`MAX_LENGTH`, :data:`MAX_COORDINATE`) keep what a tracking run
+    samples along the path (gait cycles times samples per cycle) to a few million points.
 
     Examples
     --------
-    >>> f = parse_expression("100 * sin(t / 50)", "path.x")
-    >>> round(float(f(np.array([25.0 * np.pi]))[0]), 6)
-    100.0
+    >>> check_extent("p.toml: path", 1e12, keys="path.t_range")
+    Traceback (most recent call last):
+    ...
+    gaitopt.errors.UserError: p.toml: path: the path lasts 1e+12 time units (path.t_range); at most 1e+04 are allowed
     """
-    if not isinstance(text, str) or not text.strip():
-        raise UserError(f"{where} = {text!r}: an expression in {', '.join(variables)} (a non-empty string) is required")
-    try:
-        tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError as err:
-        raise UserError(f"{where} = {text!r}: not a valid expression ({err.msg})") from None
-    allowed_names = set(variables) | set(EXPRESSION_CONSTANTS)
-    for node in ast.walk(tree):
-        if isinstance(node, (ast.Expression, ast.Load, *_BINOPS, *_UNARY)):
-            continue
-        if isinstance(node, ast.BinOp) and isinstance(node.op, _BINOPS):
-            continue
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, _UNARY):
-            continue
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
-            continue
-        if isinstance(node, ast.Name):
-            if node.id in allowed_names or node.id in EXPRESSION_FUNCTIONS:
-                continue
-            raise UserError(
-                f"{where} = {text!r}: unknown name {node.id!r}; allowed: {', '.join(sorted(allowed_names))} "
-                f"and the functions {', '.join(sorted(EXPRESSION_FUNCTIONS))}"
-            )
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in EXPRESSION_FUNCTIONS:
-            if node.keywords:
-                raise UserError(f"{where} = {text!r}: keyword arguments are not allowed")
-            continue
-        raise UserError(
-            f"{where} = {text!r}: {type(node).__name__} is not allowed; use numbers, "
-            f"{', '.join(variables)}, pi, e, + - * / ** % and the functions {', '.join(sorted(EXPRESSION_FUNCTIONS))}"
-        )
-    code = compile(tree, "<path expression>", "eval")
-    namespace = {"__builtins__": {}, **EXPRESSION_FUNCTIONS, **EXPRESSION_CONSTANTS}
-
-    def f(*args: NDArray) -> NDArray:
-        local = dict(zip(variables, args))
-        try:
-            with np.errstate(all="ignore"):
-                out = eval(code, namespace, local)  # noqa: S307 - the tree was checked node by node above
-        except (TypeError, ValueError, ZeroDivisionError, OverflowError) as err:
-            raise UserError(f"{where} = {text!r}: cannot be evaluated ({err})") from None
-        return np.broadcast_to(np.asarray(out, dtype=float), np.shape(args[0])).copy()
-
-    return f
+    where = f" ({keys})" if keys else ""
+    if not span <= MAX_DURATION:
+        raise UserError(f"{name}: the path lasts {span:.4g} time units{where}; at most {MAX_DURATION:.4g} are allowed")
+    if coordinates is not None:
+        big = float(np.max(np.abs(coordinates), initial=0.0))
+        if not big <= MAX_COORDINATE:
+            raise UserError(f"{name}: the path reaches |x| or |y| = {big:.4g}{where}; at most {MAX_COORDINATE:.4g} is allowed")
+    if length is not None and not length <= MAX_LENGTH:
+        raise UserError(f"{name}: the path is {length:.4g} long{where}; at most {MAX_LENGTH:.4g} length units are allowed")
 
 
 @dataclass
@@ -141,12 +105,14 @@ class DesiredPath:
         Sampled at ``samples`` points and interpolated by a quintic spline.  With ``speed`` the
         curve is re-parametrised by arc length and followed at that constant speed.
         """
+        check_extent(name, float(t1) - float(t0), [t0, t1], keys="t range")
         t = np.linspace(float(t0), float(t1), int(samples))
         pts = np.column_stack([np.asarray(fx(t), dtype=float) * np.ones_like(t), np.asarray(fy(t), dtype=float) * np.ones_like(t)])
         bad = np.nonzero(~np.all(np.isfinite(pts), axis=1))[0]
         if bad.size:
             k = int(bad[0])
             raise UserError(f"{name}: the curve is not finite at t = {float(t[k])!r} (x = {float(pts[k, 0])!r}, y = {float(pts[k, 1])!r}); finite values on the whole range are required")
+        check_extent(name, float(t1) - float(t0), pts, float(np.sum(np.hypot(*np.diff(pts, axis=0).T))), keys="x, y")
         path = cls(make_interp_spline(t - t[0], pts, k=5), name)
         path._check_speed()
         return path.reparametrised(speed) if speed is not None else path
@@ -173,7 +139,9 @@ class DesiredPath:
         if bad.size:
             k = int(bad[0])
             raise UserError(f"{name}: point {k + 1} = ({float(pts[k, 0])!r}, {float(pts[k, 1])!r}) is not finite; finite x and y are required")
+        check_extent(name, 0.0, pts, keys="points")
         step = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        check_extent(name, 0.0, length=float(np.sum(step)), keys="points")
         if t is None:
             rep = np.nonzero(step == 0.0)[0]
             if rep.size:
@@ -182,6 +150,7 @@ class DesiredPath:
             if speed is None:
                 raise UserError(f"{name}: points without times need a speed (path.speed > 0)")
             u = np.concatenate([[0.0], np.cumsum(step)]) / float(speed)  # chord length, then arc length below
+            check_extent(name, float(u[-1]), keys="chord length / speed")
         else:
             u = np.asarray(t, dtype=float)
             if u.shape != (pts.shape[0],):
@@ -194,6 +163,7 @@ class DesiredPath:
                 k = int(dec[0])
                 raise UserError(f"{name}: t is not strictly increasing at point {k + 2} (t = {float(u[k + 1])!r} after {float(u[k])!r})")
             u = u - u[0]
+            check_extent(name, float(u[-1]), keys="t")
         if smoothing and smoothing > 0:
             sx = make_smoothing_spline(u, pts[:, 0], lam=float(smoothing))
             sy = make_smoothing_spline(u, pts[:, 1], lam=float(smoothing))
@@ -212,6 +182,8 @@ class DesiredPath:
         """
         if not (np.isfinite(speed) and speed > 0):
             raise UserError(f"{self.name}: speed = {speed!r}: a positive finite number is required")
+        length = self.length()
+        check_extent(self.name, length / float(speed), length=length, keys=f"length {length:.4g} / speed {float(speed):.4g}")
         n = samples or max(PARAMETRIC_SAMPLES, 8 * self.spline.t.size)
         t = np.linspace(0.0, self.duration, n)
         s = cumulative_simpson(self.speed(t), x=t, initial=0.0)
@@ -415,8 +387,9 @@ def path_from_config(section, file: str = "<problem>", base_dir: str | Path = ".
         fy = parse_expression(r.raw("y"), f"{r.file}: {r.key('y')}")
         tr = r.raw("t_range")
         vals = [parse_number(v) for v in tr] if isinstance(tr, list) and len(tr) == 2 else [None, None]
-        if any(v is None or not math.isfinite(v) for v in vals) or not vals[1] > vals[0]:
-            raise r.error("t_range", tr, "two finite numbers [t0, t1] with t0 < t1 are allowed")
+        ok = all(v is not None and abs(v) <= MAX_COORDINATE for v in vals) and 0 < vals[1] - vals[0] <= MAX_DURATION
+        if not ok:
+            raise r.error("t_range", tr, f"two numbers [t0, t1] with t0 < t1 <= t0 + {MAX_DURATION:g} and |t| <= {MAX_COORDINATE:g} are allowed")
         r.done()
         return DesiredPath.from_functions(fx, fy, vals[0], vals[1], speed=speed, name=where)
     smoothing = r.number("smoothing", 0.0, lo=0.0)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,7 +53,7 @@ def load_track_problem(file: str | Path) -> TrackProblem:
     fname = str(file)
     doc = read_toml(file)
     top = SectionReader(doc, fname)
-    name = top.string("name", Path(file).stem, re.compile(r"^[A-Za-z0-9_.-]+$"), "a name of letters, digits, _ . - is allowed")
+    name = top.output_name("name", Path(file).stem)  # one folder below results/, never a path
     desc = top.string("description", "")
     sw_reader = top.section("swimmer")
     swimmer = parse_swimmer(sw_reader.table, fname)

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gaitopt.errors import UserError, config_error
-from gaitopt.io.atomic import write_csv, write_json, write_text
+from gaitopt.io.atomic import output_set, write_csv, write_json, write_text
 from gaitopt.io.gaitfile import Gait, write_gait
 from gaitopt.physics.motion import ShapePath
 from gaitopt.physics.swimmer import Swimmer
@@ -148,10 +148,11 @@ def write_limits(problem: TrackProblem, rows: list[dict], out_dir: str | Path, m
     """
     from gaitopt.plotting.animate import figure_limits  # local: matplotlib is slow to import
 
-    od = Path(out_dir)
-    write_csv(od / "limits.csv", [[r[k] for k in LIMIT_KEYS] for r in rows], columns=LIMIT_KEYS, fmt=".6g")
-    write_json(od / "limits.json", {"problem": problem.name, "model": model_name, "surrogate": source, "rows": rows})
-    figure_limits(od / "limits.png", rows, title=f"{problem.name}: adiabatic tracking error vs displacement per period / radius of curvature")
+    with output_set(out_dir) as od:
+        write_csv(od / "limits.csv", [[r[k] for k in LIMIT_KEYS] for r in rows], columns=LIMIT_KEYS, fmt=".6g")
+        write_json(od / "limits.json", {"problem": problem.name, "model": model_name, "surrogate": source, "rows": rows})
+        figure_limits(od / "limits.png", rows,
+                      title=f"{problem.name}: adiabatic tracking error vs displacement per period / radius of curvature")
 
 
 def _run_adiabatic(problem: TrackProblem, plan: AdiabaticPlan, t: NDArray, period: float, bem, surrogate,
@@ -289,17 +290,21 @@ def _write_figures(problem: TrackProblem, out: dict, od: Path, methods: dict, sa
             animate_tracking(gif, problem.swimmer, problem.path, r.t, r.theta, r.poses, frames=problem.gif_frames,
                              dpi=problem.gif_dpi, title=f"{problem.name}: {name}")
             methods[name]["gif"] = gif.name
-            say(f"wrote {gif} ({gif.stat().st_size / 1e6:.2f} MB)")
+            say(f"wrote {gif.name} ({gif.stat().st_size / 1e6:.2f} MB)")
 
 
 def write_outputs(problem: TrackProblem, out: dict, out_dir: str | Path, log: Callable[[str], None] | None = None,
                   summary_only: bool = False) -> dict:
     """Write tracking.json, the per-method gait files, body paths, desired_path.csv, fit.json,
-    figures and GIFs into ``out_dir`` (each file atomically); with ``summary_only`` only
-    tracking.json (its ``shape_csv`` entries are then null)."""
-    say = log or (lambda s: None)
-    od = Path(out_dir)
-    od.mkdir(parents=True, exist_ok=True)
+    figures and GIFs into ``out_dir``, as one output set (:func:`gaitopt.io.atomic.output_set`:
+    the previous set or the new one, never a mix); with ``summary_only`` only tracking.json (its
+    ``shape_csv`` entries are then null)."""
+    with output_set(out_dir) as od:
+        return _write_set(problem, out, od, log or (lambda s: None), summary_only)
+
+
+def _write_set(problem: TrackProblem, out: dict, od: Path, say: Callable[[str], None], summary_only: bool) -> dict:
+    """The files of :func:`write_outputs` in the (staging) folder ``od``; the summary."""
     sw, path, fit = problem.swimmer, problem.path, out["fit"]
     dense = np.linspace(0.0, path.duration, max(out["t"].size, 1001))
     methods = {}

@@ -199,7 +199,8 @@ class PiecewiseQuadraticShape:
         return self.dth[k] + self.u[k] * s
 
     def shape_path(self) -> ShapePath:
-        return ShapePath(self.theta, self.dtheta)
+        """The path for the integrators: vectorised, ``theta''`` jumping at the interval starts."""
+        return ShapePath(self.theta, self.dtheta, vectorized=True, breaks=np.asarray(self.t0, dtype=float))
 
 
 def _extended_position(path: DesiredPath, t: NDArray) -> NDArray:

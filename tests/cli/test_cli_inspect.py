@@ -48,6 +48,19 @@ def test_cli_bad_input_is_one_line_and_writes_nothing(cli_surrogate, tmp_path, c
     assert rc == 2 and not out.exists()
 
 
+@pytest.mark.parametrize("argv, needle", [
+    (["rotate", "--beta", "0.5", "--samples", "100000000"], "--samples: 100000000: 8 to 100001 samples are allowed"),
+    (["rotate", "--beta", "0.5", "--samples", "7"], "--samples: 7"),
+    (["sideways", "--distance", "1", "--scaling", "1", "0"], "--scaling: [1.0, 0.0]: non-zero finite"),
+])
+def test_cli_option_bounds_before_computing(argv, needle, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(cli_inspect, "surrogate_for", lambda sw: pytest.fail("computed"))
+    rc = main(["inspect", "--decoupled", *argv, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and needle in err
+    assert not (tmp_path / "out").exists()
+
+
 def test_cli_inspect_sideways_tables(cli_surrogate, tmp_path):
     out = tmp_path / "side"
     rc = main(["inspect", "sideways", "--decoupled", "--distance", "0.2", "--scaling", "0.2", "0.05", "--all-points",

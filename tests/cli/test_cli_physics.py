@@ -56,7 +56,7 @@ def test_simulate_json_matches_api(tmp_path, capsys):
     f = tmp_path / "gait.csv"
     # columns in another order plus an ignored one
     t, th = write_loop_csv(f, columns=("theta2", "speed", "t", "theta1"))
-    rc, out, err = run(["simulate", f, "--json", "--decoupled"], capsys)
+    rc, out, err = run(["simulate", f, "--json", "--decoupled", "--rtol", "1e-10"], capsys)
     assert rc == 0 and err == ""
     d = json.loads(out)
     pose = np.array(d["final_pose"])
@@ -73,7 +73,7 @@ def test_simulate_coupled_open_path(tmp_path, capsys):
     t = np.linspace(0.0, 1.0, 5)
     th = np.c_[-1.5 + 0.46 * np.cos(t), 1.5 - 0.46 * np.sin(t)]
     f.write_text("t,theta1,theta2\n" + "\n".join(",".join(repr(float(v)) for v in row) for row in np.c_[t, th]) + "\n")
-    rc, out, err = run(["simulate", f, "--json"], capsys)
+    rc, out, err = run(["simulate", f, "--json", "--rtol", "1e-10"], capsys)
     assert rc == 0 and err == ""
     d = json.loads(out)
     assert d["closed"] is False and d["swimmer"]["hydrodynamics"] == "coupled"
@@ -83,7 +83,7 @@ def test_simulate_coupled_open_path(tmp_path, capsys):
 def test_simulate_two_links_option(tmp_path, capsys):
     f = tmp_path / "gait.csv"
     t, th = write_loop_csv(f, n=17)
-    rc, out, _ = run(["simulate", f, "--links", "2", "--decoupled", "--json"], capsys)
+    rc, out, _ = run(["simulate", f, "--links", "2", "--decoupled", "--json", "--rtol", "1e-10"], capsys)
     assert rc == 0
     sw = Swimmer(links=2, hydrodynamics="decoupled")
     np.testing.assert_allclose(json.loads(out)["final_pose"], simulate(sw, t, th)[-1], rtol=1e-9, atol=1e-9)
@@ -146,6 +146,7 @@ def test_missing_file(tmp_path, capsys):
         (["connection", "--theta", "0", "0", "--links", "4"], "4"),
         (["connection"], "--theta"),
         (["connection", "--theta", "nan", "0"], "nan"),
+        (["connection", "--theta", "1e300", "0"], "[-pi, pi]"),
         (["frobnicate"], "frobnicate"),
     ],
 )

@@ -45,3 +45,13 @@ def test_console_entry_point_is_headless():
                          timeout=120)
     assert res.returncode == 0, res.stderr
     assert res.stdout.startswith("usage: gaitopt")
+
+
+def test_each_command_registers_the_help_line_of_the_commands_table():
+    """The lazy listing (COMMANDS) and each command's own parser show the same one-line help."""
+    from gaitopt.cli import COMMANDS, build_parser
+
+    full = build_parser(None)  # every command module registered
+    sub = next(a for a in full._actions if a.dest == "command")
+    shown = {a.dest: a.help for a in sub._choices_actions}
+    assert shown == dict(COMMANDS)

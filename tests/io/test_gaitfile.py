@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 
 import numpy as np
 import pytest
 from scipy.io import loadmat
 
 from gaitopt.errors import UserError
+from gaitopt.io.atomic import MANIFEST, output_set
 from gaitopt.io.gaitfile import CSV_COLUMNS, Gait, read_gait_csv, read_gait_npz, write_gait
 
 
@@ -80,16 +82,20 @@ def test_read_gait_csv_other_columns_and_order(tmp_path):
         ("t,theta1,phi\n0,0,0\n1,0,0\n2,0,0\n3,0,0\n", ["lacks column(s) theta2", "required: t,theta1,theta2"]),
         ("t,theta1,theta2\n0,0,0\n1,abc,0\n2,0,0\n3,0,0\n", ["cannot read numeric CSV data"]),
         ("t,theta1,theta2\n0,0,0,1\n1,0,0,1\n2,0,0,1\n3,0,0,1\n", ["rows have 4 values", "names 3 columns"]),
-        ("t,theta1,theta2\n0,0,0\n1,0,0\n2,0,0\n", ["t has 3 rows", "at least 4"]),
+        ("t,theta1,theta2\n0,0,0\n1,0,0\n2,0,0\n", ["3 samples", "at least 4"]),
         ("t,theta1,theta2\n0,0,0\n1,nan,0\n2,0,0\n3,0,0\n", ["non-finite"]),
-        ("t,theta1,theta2\n0,0,0\n1,0.1,0\n0.5,0.2,0\n3,0,0\n", ["not strictly increasing at data row 3", "t = 0.5"]),
+        ("t,theta1,theta2\n0,0,0\n1,0.1,0\n0.5,0.2,0\n3,0,0\n", ["not strictly increasing at sample 3", "t = 0.5"]),
+        ("t,theta1,theta2\n", ["no data rows below the header", "at least 4"]),
+        ("t,theta1,theta2\n\n\n", ["no data rows below the header"]),
     ],
-    ids=["missing-column", "non-numeric", "column-count", "too-short", "non-finite", "t-not-increasing"],
+    ids=["missing-column", "non-numeric", "column-count", "too-short", "non-finite", "t-not-increasing", "header-only",
+         "blank-rows"],
 )
 def test_read_gait_csv_errors(tmp_path, text, needles):
     f = tmp_path / "g.csv"
     f.write_text(text)
-    with pytest.raises(UserError) as err:
+    with pytest.raises(UserError) as err, warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's own warnings do not leak
         read_gait_csv(f)
     msg = str(err.value)
     assert msg.startswith(f"{f}: ") and "\n" not in msg
@@ -100,3 +106,15 @@ def test_read_gait_csv_errors(tmp_path, text, needles):
 def test_read_gait_csv_missing_file(tmp_path):
     with pytest.raises(UserError, match="no such file"):
         read_gait_csv(tmp_path / "nope.csv")
+
+
+def test_readers_refuse_a_file_of_an_incomplete_set(tmp_path, gait):
+    (tmp_path / "notes.txt").write_text("the user's")  # a shared folder: the set comes with a manifest
+    with output_set(tmp_path) as stage:
+        write_gait(stage, gait, {})
+    assert read_gait_npz(tmp_path / "gait.npz").t.size == gait.t.size
+    manifest = json.loads((tmp_path / MANIFEST).read_text())
+    (tmp_path / MANIFEST).write_text(json.dumps({**manifest, "complete": False}))  # as during a merge
+    for read in (read_gait_csv, read_gait_npz):
+        with pytest.raises(UserError, match="incomplete"):
+            read(tmp_path / f"gait.{'csv' if read is read_gait_csv else 'npz'}")

@@ -44,3 +44,22 @@ def test_read_toml_errors(tmp_path):
     good = tmp_path / "good.toml"
     good.write_text('x = "pi/2"\n')
     assert parse_number(read_toml(good)["x"]) == math.pi / 2
+
+
+@pytest.mark.parametrize("name", ["..", ".", ".hidden", "a/b", "/abs", "a\\b", "", "x" * 101, "a b", "a\nb", 3])
+def test_output_name_is_one_folder(name):
+    with pytest.raises(UserError, match="one folder name"):
+        SectionReader({"name": name}, "p.toml").output_name("name", "p")
+    assert SectionReader({}, "p.toml").output_name("name", "rotate_pi4.v2") == "rotate_pi4.v2"
+    with pytest.raises(UserError, match="the default .* is not usable"):  # a file called "..toml"
+        SectionReader({}, "..toml").output_name("name", ".")
+
+
+def test_read_toml_deep_nesting_and_size(tmp_path):
+    f = tmp_path / "deep.toml"
+    f.write_text("a = " + "{b = " * 50000 + "1" + "}" * 50000)
+    with pytest.raises(UserError, match="nested too deeply"):
+        read_toml(f)
+    f.write_text("# " + "x" * 10_000_001 + "\n")
+    with pytest.raises(UserError, match="at most 10000000 bytes"):
+        read_toml(f)

@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -15,10 +21,14 @@ from gaitopt.optimal.multistart import solve_problem
 def test_rotate_pi4_multistart_meets_target_with_bem(coarse_surrogate, shipped, swimmer):
     p = shipped("rotate_pi4")
     lines = []
-    sol = solve_problem(p, coarse_surrogate, starts=2, workers=2, progress=lines.append)
+    sol = solve_problem(p, coarse_surrogate, starts=4, workers=2, progress=lines.append)
     assert sol.success, sol.status
-    assert len(sol.starts) == 2 and len(lines) == 3  # one line per start + summary
-    assert all("it, J =" in line for line in lines[:2])
+    # 4 seeds: two curvature loops and their mirror images (skipped: the body is symmetric); then
+    # the mirror image of the best start
+    assert len(sol.starts) == 3 and len(lines) == 4  # one line per solved start + summary
+    assert all("it, J =" in line for line in lines[:3])
+    assert sol.starts[2]["label"].startswith("mirror image of start")
+    assert "2 seeds skipped as mirror images" in lines[3]
     assert 1 <= len(sol.local_minima) <= 2 and sol.local_minima[0]["objective"] == pytest.approx(sol.objective)
     assert sol.achieved_nlp[2] == pytest.approx(math.pi / 4, abs=1e-8)
     assert sol.achieved_surrogate[2] == pytest.approx(math.pi / 4, abs=1e-4)
@@ -50,3 +60,67 @@ def test_infeasible_target_fails_cleanly(coarse_surrogate, tmp_path, monkeypatch
     assert status in ("Infeasible_Problem_Detected", "Maximum_Iterations_Exceeded", "Restoration_Failed")
     assert not out.exists()
 
+
+
+# -- the worker pool: Ctrl-C and a killed parent ---------------------------------------------------
+_SCRIPT = """
+import pickle, sys
+from gaitopt.optimal.multistart import solve_problem
+problem, surrogate = pickle.load(open(sys.argv[1], "rb"))
+try:
+    solve_problem(problem, surrogate, starts=400, workers=2, progress=lambda line: print(line, flush=True))
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    sys.exit(130)
+"""
+
+
+def _children(pid: int) -> list[int]:
+    with open(f"/proc/{pid}/task/{pid}/children") as f:
+        return [int(c) for c in f.read().split()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[-1][0] != "Z"  # a zombie has finished
+    except FileNotFoundError:
+        return False
+
+
+@pytest.fixture
+def multistart_process(shipped, coarse_surrogate, tmp_path):
+    """A subprocess (own session) running a long multistart on 2 workers, once its first start is reported."""
+    if not os.path.exists(f"/proc/{os.getpid()}/task/{os.getpid()}/children"):
+        pytest.skip("needs Linux /proc to find the worker processes")
+    data = tmp_path / "job.pkl"
+    data.write_bytes(pickle.dumps((shipped("rotate_pi4"), coarse_surrogate)))
+    proc = subprocess.Popen([sys.executable, "-c", _SCRIPT, str(data)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    first = proc.stdout.readline()
+    assert first.startswith("start "), first + proc.stderr.read()
+    workers = _children(proc.pid)
+    yield proc, workers
+    if proc.poll() is None:
+        proc.kill()
+    proc.wait()
+
+
+def test_workers_die_with_a_killed_parent(multistart_process):
+    proc, workers = multistart_process
+    assert len(workers) == 2 and all(_alive(w) for w in workers)
+    proc.kill()  # SIGKILL: the parent cannot clean up
+    proc.wait()
+    deadline = time.monotonic() + 10.0
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(w) for w in workers)
+
+
+def test_ctrl_c_stops_cleanly_without_worker_tracebacks(multistart_process):
+    proc, workers = multistart_process
+    os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C in a terminal: the whole process group
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and out.rstrip().endswith("interrupted")
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert not any(_alive(w) for w in workers)

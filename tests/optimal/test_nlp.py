@@ -81,3 +81,34 @@ def test_ipopt_passthrough_reaches_the_solver(coarse_surrogate, shipped):
     ocp = GaitOCP(p, coarse_surrogate)
     raw = ocp.solve_raw(ocp.guess()[0], ocp.parameters())
     assert raw["status"] == "Maximum_Iterations_Exceeded" and raw["iterations"] == 2  # solver.max_iter is 1000
+
+
+@pytest.mark.parametrize("problem", ["rotate_pi4", "rotate_pi4_torque"])
+def test_supplied_derivatives_match_finite_differences(coarse_surrogate, shipped, problem):
+    """The NLP's own gradient, Jacobian and Lagrangian Hessian (SX Taylor models of the spline jets)
+    against central differences of its values (the splines are C2, the torque cost needs their third derivatives)."""
+    p = shipped(problem)
+    p = dataclasses.replace(p, gait=dataclasses.replace(p.gait, intervals=6))
+    ocp = GaitOCP(p, coarse_surrogate)
+    ocp.clearance_points = 1
+    ocp.build()
+    w, par = ocp.guess()[0], ocp.parameters()
+    F = {k: ocp.solver.get_function(k) for k in ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")}
+    lam = np.random.default_rng(0).normal(size=ocp.lbg.size)
+
+    def grad_lagrangian(x):
+        return (np.asarray(F["nlp_grad_f"](x, par)[1]).ravel()
+                + np.asarray(F["nlp_jac_g"](x, par)[1]).T @ lam)
+
+    jac = np.asarray(F["nlp_jac_g"](w, par)[1])
+    grad = np.asarray(F["nlp_grad_f"](w, par)[1]).ravel()
+    hess = F["nlp_hess_l"](w, par, 1.0, lam).full()
+    hess = np.triu(hess) + np.triu(hess, 1).T
+    for v in np.random.default_rng(1).normal(size=(3, w.size)):
+        h = 1e-6
+        dg = (np.asarray(F["nlp_g"](w + h * v, par)).ravel() - np.asarray(F["nlp_g"](w - h * v, par)).ravel()) / (2 * h)
+        df = (float(F["nlp_f"](w + h * v, par)) - float(F["nlp_f"](w - h * v, par))) / (2 * h)
+        dL = (grad_lagrangian(w + h * v) - grad_lagrangian(w - h * v)) / (2 * h)
+        assert np.allclose(jac @ v, dg, rtol=1e-5, atol=1e-6 * np.abs(dg).max())
+        assert df == pytest.approx(grad @ v, rel=1e-5)
+        assert np.allclose(hess @ v, dL, rtol=1e-4, atol=1e-5 * np.abs(dL).max())

@@ -229,3 +229,19 @@ def test_auto_terms_meets_tolerance(tol, references):
         worst.append((rel(M, R), sw.links, th))
     err, links, th = max(worst)
     assert err <= tol, f"tol {tol:g}: error {err:.3g} at {links} links, theta={th}"
+
+
+def test_added_masses_batch_equals_added_mass_of_each_configuration():
+    from gaitopt.physics.bem import added_masses
+
+    theta = np.array([[0.0, 0.0], [1.5, -1.5], [-1.0, 2.0]])
+    poses = np.stack([[(e.center[0], e.center[1], e.angle) for e in SW3.ellipses(th)] for th in theta])
+    M = added_masses(SW3.a, SW3.b, poses[..., 0] + 1j * poses[..., 1], poses[..., 2], tol=1e-8)
+    for th, Mk in zip(theta, M):
+        want = added_mass(SW3.ellipses(th), tol=1e-8)
+        np.testing.assert_allclose(Mk, want, rtol=0.0, atol=1e-14 * np.abs(want).max())
+    assert auto_terms(SW3.ellipses(theta[1]), 1e-8) != auto_terms(SW3.ellipses(theta[0]), 1e-8)  # terms per shape
+    centers = np.array([[0.0, 10.0], [0.0, 1.0]])  # second configuration: two unit circles overlap
+    with pytest.raises(OverlapError, match="bodies 0 and 1") as err:
+        added_masses(1.0, 1.0, centers, np.zeros((2, 2)))
+    assert err.value.index == 1

@@ -231,3 +231,17 @@ def test_swimmer_ellipses_in_a_frame():
     world = sw.ellipses([0.4, 0.9], frame=frame)
     for eb, ew in zip(body, world):
         np.testing.assert_allclose(mat(se2.compose(frame, [*eb.center, eb.angle])), mat([*ew.center, ew.angle]), atol=1e-12)
+
+
+def test_lower_bounds_of_many_pairs_equal_the_one_pair_bound_and_bound_the_gap():
+    from gaitopt.physics.distance import lower_bounds
+
+    rng = np.random.default_rng(3)
+    z2 = rng.uniform(-8, 8, 50) + 1j * rng.uniform(-8, 8, 50)
+    ang1, ang2 = rng.uniform(-3, 3, 50), rng.uniform(-3, 3, 50)
+    lb = lower_bounds(3.0, 1.0, np.zeros(50, complex), np.exp(1j * ang1), 2.0, 0.5, z2, np.exp(1j * ang2))
+    gaps = ellipse_distances(3.0, 1.0, np.zeros(50, complex), ang1, 2.0, 0.5, z2, ang2)
+    for k in range(50):
+        e1, e2 = Ellipse(3.0, 1.0, (0.0, 0.0), ang1[k]), Ellipse(2.0, 0.5, (z2[k].real, z2[k].imag), ang2[k])
+        assert lb[k] == pytest.approx(distance_lower_bound(e1, e2), abs=1e-12)
+    assert np.all(lb <= gaps + 1e-12) and np.any(lb > 0) and np.any(gaps < 0)  # both separated and overlapping pairs

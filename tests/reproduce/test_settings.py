@@ -14,6 +14,6 @@ def test_settings_and_parameter_errors(tmp_path):
         Settings.make(True, 3)
     f = tmp_path / "taken"
     f.write_text("x")
-    with pytest.raises(UserError, match=r"^out: "):
+    with pytest.raises(UserError, match=r"^out '.*an existing file"):
         run(f, quick=True, progress=False)
     assert f.read_text() == "x"

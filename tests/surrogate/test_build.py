@@ -8,7 +8,8 @@ import pytest
 from gaitopt import Swimmer
 from gaitopt.errors import UserError
 from gaitopt.surrogate.build import build_table
-from gaitopt.surrogate.table import physics_gap
+from gaitopt.surrogate.sampling import sample_physics
+from gaitopt.surrogate.table import TABLE_BEM_TOL, bem_swimmer, physics_gap, symmetry_image
 
 DEC = Swimmer(hydrodynamics="decoupled")
 
@@ -40,19 +41,47 @@ def test_nodes_hold_direct_bem_values(tiny):
 
 
 def test_coupled_tiny_table_and_symmetry():
-    """A small coupled table: nodes equal the direct BEM (connection, curvature, metric), and the
-    mirror symmetry used to halve the work holds for the BEM itself."""
+    """A small coupled table: nodes equal the direct BEM at the table's tolerance (connection,
+    curvature, metric), and the mirror and swap symmetries used to cut the work hold for the BEM itself."""
     sw = Swimmer()
     tab = build_table(sw, theta_range=(-2.0, 2.0), step=0.8, workers=1, progress=False, patches=False)
     assert tab.meta["symmetry"]
-    for i, j in [(1, 2), (4, 3), (0, 5)]:  # (4, 3) and (0, 5) are mirror images of computed ones
+    ref = bem_swimmer(sw)
+    # (1, 2) computed, (0, 5) a mirror image (the mirror is exact in the BEM's discretisation)
+    for i, j in [(1, 2), (0, 5)]:
         th = (tab.theta1[i], tab.theta2[j])
-        np.testing.assert_allclose(tab.A[i, j], sw.connection(th), rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(tab.gamma[i, j], sw.curvature(th), rtol=1e-8, atol=1e-8)
-        np.testing.assert_allclose(tab.metric[i, j], sw.metric(th), rtol=1e-9)
+        np.testing.assert_allclose(tab.A[i, j], ref.connection(th), rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(tab.gamma[i, j], ref.curvature(th), rtol=1e-8, atol=1e-8)
+        np.testing.assert_allclose(tab.metric[i, j], ref.metric(th), rtol=1e-9)
+    # swap images of (1, 2): (2, 1), and (3, 4) with the mirror; the swap holds to the BEM's
+    # accuracy (its nodes turn with the middle link), within 1% of the 2e-6 goal as the samples
+    goal = 1e-2 * 2e-6 * np.abs(tab.A).max()
+    for i, j in [(2, 1), (3, 4)]:
+        th = (tab.theta1[i], tab.theta2[j])
+        np.testing.assert_allclose(tab.A[i, j], sw.connection(th), rtol=0, atol=goal)
+        np.testing.assert_allclose(tab.gamma[i, j], sw.curvature(th), rtol=0, atol=10 * goal)
+        np.testing.assert_allclose(tab.metric[i, j], sw.metric(th), rtol=1e-2 * 2e-6)
     th = np.array([-1.1, 0.6])
-    np.testing.assert_allclose(sw.connection(-th), np.diag([-1.0, 1.0, 1.0]) @ sw.connection(th), atol=1e-9)
-    np.testing.assert_allclose(sw.curvature(-th), np.array([1.0, -1.0, -1.0]) * sw.curvature(th), atol=1e-8)
+    for s in (sw, Swimmer(links=2)):
+        A, G, M = (v[None] for v in (s.connection(th), s.curvature(th), s.metric(th)))
+        for mirror, swap, image in ((True, False, -th), (False, True, th[::-1]), (True, True, -th[::-1])):
+            a, g, m = symmetry_image(A, G, M, mirror, swap)
+            np.testing.assert_allclose(a[0], s.connection(image), atol=1e-9)
+            np.testing.assert_allclose(g[0], s.curvature(image), atol=1e-8)
+            np.testing.assert_allclose(m[0], s.metric(image), rtol=1e-10)
+
+
+def test_table_bem_tolerance_is_far_below_the_spline_goal():
+    """The table's BEM tolerance changes A by well under 1% of the 2e-6 (of max |A|) accuracy goal,
+    at shapes with the links close (many terms) and apart."""
+    sw = Swimmer()
+    th = np.array([[1.9, -2.2], [2.05, -2.05], [0.3, -0.4], [-1.5, 1.5]])
+    assert [sw.min_distance(t) > physics_gap(sw) for t in th] == [True] * 4
+    A, G, _ = sample_physics(sw, th, workers=1, progress=False)
+    At, Gt, _ = sample_physics(bem_swimmer(sw), th, workers=1, progress=False)
+    assert bem_swimmer(sw).tol == TABLE_BEM_TOL > sw.tol
+    assert np.abs(At - A).max() < 1e-2 * 2e-6 * 23.85  # 23.85: max |A| of the paper body's table
+    assert np.abs(Gt - G).max() < 1e-2 * 2e-6 * 57.7 * 10  # gamma: its errors are ~10x those of A
 
 
 def test_symmetry_gives_same_table(tiny, tiny_options):

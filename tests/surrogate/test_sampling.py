@@ -11,7 +11,7 @@ from gaitopt import Swimmer
 from gaitopt.io import progress
 from gaitopt.io.progress import Progress
 from gaitopt.surrogate.build import build_table
-from gaitopt.surrogate.sampling import physics_task, sample_physics
+from gaitopt.surrogate.sampling import CHUNK, physics_task, sample_physics
 
 DEC = Swimmer(hydrodynamics="decoupled")
 
@@ -41,7 +41,8 @@ def test_workers_pool_equals_serial():
 
 
 def test_task_hook_and_default_task():
-    th = np.random.default_rng(2).uniform(-1.5, 1.5, (30, 2))
+    n = CHUNK + 6
+    th = np.random.default_rng(2).uniform(-1.5, 1.5, (n, 2))
     calls = []
 
     def task(swimmer, points):
@@ -50,7 +51,7 @@ def test_task_hook_and_default_task():
 
     for a, b in zip(sample_physics(DEC, th, workers=1, progress=False, task=task), physics_task(DEC, th)):
         np.testing.assert_array_equal(a, b)
-    assert sum(calls) == 30 and len(calls) == 2
+    assert sum(calls) == n and len(calls) == 2
 
 
 def test_progress_bar(monkeypatch):

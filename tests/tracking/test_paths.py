@@ -83,11 +83,11 @@ def test_parametric_config_and_expressions():
     "expr, fragment",
     [
         ("t + foo", "unknown name 'foo'"),
-        ("__import__('os')", "Call is not allowed"),
+        ("__import__('os')", "a call of '__import__' is not allowed"),
         ("t.real", "Attribute is not allowed"),
         ("sin(t", "not a valid expression"),
-        ("sin + 1", "cannot be evaluated"),
-        ("", "expression in t"),
+        ("sin + 1", "unknown name 'sin'"),
+        ("", "non-empty expression"),
     ],
 )
 def test_bad_expressions(expr, fragment):
@@ -172,3 +172,28 @@ def test_smoothing_spline_tames_noisy_points():
     k_smooth = smooth.curvature(np.linspace(0, smooth.duration, 2000))
     assert np.max(np.abs(k_smooth)) < 0.1 * np.max(np.abs(k_rough))
     assert smooth.length() == pytest.approx(200.0, rel=1e-3)
+
+
+# -- bounds on what a path may ask for (issue 14, item 4) ------------------------------------
+@pytest.mark.parametrize(
+    "cfg, says",
+    [
+        ({"x": "t", "y": "0*t", "t_range": [0, 1e12]}, "path.t_range"),  # allocated terabytes downstream
+        ({"x": "t", "y": "0*t", "t_range": [0, 1e300]}, "path.t_range"),  # ValueError traceback before
+        ({"x": "t", "y": "9**9**9", "t_range": [0, 10]}, "path.y"),  # hung before
+        ({"x": "sin(t, t)", "y": "t", "t_range": [0, 10]}, "path.x"),  # numpy's out argument crashed
+        ({"x": "1e6 * t", "y": "t", "t_range": [0, 10]}, "at most 1e+06"),
+        ({"x": "t", "y": "0*t", "t_range": [0, 10], "speed": 1e-9}, "time units"),
+    ],
+)
+def test_parametric_path_bounds_are_one_line_errors(cfg, says):
+    with pytest.raises(UserError) as err:
+        path_from_config({"kind": "parametric", **cfg}, file="p.toml")
+    assert says in str(err.value) and "\n" not in str(err.value) and str(err.value).startswith("p.toml")
+
+
+def test_point_paths_are_bounded_too():
+    with pytest.raises(UserError, match="at most"):
+        DesiredPath.from_points([[0, 0], [1e300, 0], [2e300, 1], [3e300, 0]], speed=1.0)
+    with pytest.raises(UserError, match="time units"):
+        DesiredPath.from_points([[0, 0], [1, 0], [2, 1], [3, 0]], t=[0, 1, 2, 1e9])
