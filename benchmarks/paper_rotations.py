@@ -53,10 +53,14 @@ TOLS = [1e-6, 1e-8, 1e-10, 1e-12]
 RTOLS = [1e-6, 1e-8, 1e-10, 1e-12]
 
 LOOP = loop46()
+#: the reference integrator of these convergence studies: scipy's DOP853, whose rtol is a plain
+#: local-error tolerance (the package's Magnus quadrature cannot resolve a connection to below
+#: the BEM's own noise, so at rtol 1e-12 with BEM tol 1e-12 it would not terminate)
+METHOD = "DOP853"
 
 
 def rotation(model, rtol=CONVERGED["rtol"], atol=CONVERGED["atol"]):
-    return float(simulate(model, [0.0, TWO_PI], LOOP, rtol=rtol, atol=atol)[-1, 2])
+    return float(simulate(model, [0.0, TWO_PI], LOOP, rtol=rtol, atol=atol, method=METHOD)[-1, 2])
 
 
 def disk_integral(sw, centre=(-1.5, 1.5), r=0.46, nr=14, nphi=28):
@@ -118,7 +122,7 @@ def section_small_loops(th0=(0.6, -0.9), radii=(0.2, 0.1, 0.05, 0.025, 0.0125)):
             lambda t, r=r: r * np.array([-np.sin(t), np.cos(t)]),
         )
         eps = np.pi * r * r
-        s = simulate(sw, [0.0, TWO_PI], path, rtol=1e-12, atol=1e-14)[-1]
+        s = simulate(sw, [0.0, TWO_PI], path, rtol=1e-12, atol=1e-14, method=METHOD)[-1]
         d = se2.log(s) + eps * g0
         rows.append({"r": r, "eps": eps, "error_over_eps": float(np.linalg.norm(d) / eps), "rotation_error_over_eps": float(abs(d[2]) / eps)})
     le = np.log([r["eps"] for r in rows])

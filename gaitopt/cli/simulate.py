@@ -16,10 +16,13 @@ from gaitopt.physics.reconstruct import IntegrationError, bem_tolerance
 
 #: default accuracy of ``gaitopt simulate``, the verification's (:data:`gaitopt.optimal.solution.SIMULATION`)
 RTOL = 1e-6
+#: the accuracies ``--rtol`` may ask for
+RTOL_RANGE = (1e-10, 1e-2)
 
 
 def rtol_value(text: str) -> float:
-    """argparse type of ``--rtol``: a finite number in (0, 1).
+    """argparse type of ``--rtol``: a finite number in [1e-10, 1e-2] (below 1e-10 the BEM's own
+    accuracy, :data:`gaitopt.physics.reconstruct.MIN_BEM_TOL`, is no longer negligible).
 
     Examples
     --------
@@ -27,8 +30,8 @@ def rtol_value(text: str) -> float:
     1e-08
     """
     v = finite_float(text)
-    if not 0.0 < v < 1.0:
-        raise argparse.ArgumentTypeError(f"{text!r}: a number between 0 and 1 (exclusive) is allowed, e.g. 1e-6")
+    if not RTOL_RANGE[0] <= v <= RTOL_RANGE[1]:
+        raise argparse.ArgumentTypeError(f"{text!r}: a number in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}] is allowed, e.g. 1e-6")
     return v
 
 
@@ -48,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     sw = swimmer_from_args(args)
     t, th = read_shape_samples(args.gait)
     sw.check_shapes(th)  # every sample, vectorised; the first invalid one is named
-    sw = sw.with_(tol=max(sw.tol, bem_tolerance(args.rtol)))
+    sw = sw.with_(tol=bem_tolerance(args.rtol))  # as accurate as --rtol needs, no more
     bar = Progress(1.0, "simulate")
     try:
         poses = simulate(sw, t, th, rtol=args.rtol, atol=1e-12, progress=lambda f: bar.update(f - bar.done))

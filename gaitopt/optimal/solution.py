@@ -199,7 +199,7 @@ class Solution:
         self.min_clearance_time = float(g.t[int(np.argmin(gaps))])
         self.clearance_ok = bool(self.min_clearance >= sw.clearance * (1.0 - self.problem.verify.clearance_tol))
         self.verify_error = None
-        bem = sw.with_(tol=max(sw.tol, bem_tolerance(settings["rtol"])))
+        bem = sw.with_(tol=bem_tolerance(settings["rtol"]))  # as accurate as the verification needs
         bar = Progress(1.0, "BEM verification")
         try:  # the gap is checked above; the BEM itself only needs the links apart
             poses = simulate(_Unchecked(bem), g.t, g.theta, **settings, progress=lambda f: bar.update(f - bar.done))

@@ -44,6 +44,11 @@ from scipy.fft import dct
 from gaitopt.physics import se2
 
 
+#: the tightest BEM tolerance :func:`bem_tolerance` asks for (the BEM's term-count rule is
+#: calibrated from 1e-6 to 1e-12: docs/physics.md)
+MIN_BEM_TOL = 1e-12
+
+
 class IntegrationError(RuntimeError):
     """The requested accuracy was not reached within :data:`MAX_EVALUATIONS` connection evaluations
     or :data:`MAX_STEPS` Magnus steps (a path too rough for the tolerance)."""
@@ -70,7 +75,7 @@ STEP_SHARE = 0.1
 
 
 def bem_tolerance(rtol: float) -> float:
-    """The BEM tolerance a reconstruction to ``rtol`` needs: ``rtol / 2``.
+    """The BEM tolerance a reconstruction to ``rtol`` needs: ``rtol / 2``, at least :data:`MIN_BEM_TOL`.
 
     The BEM's relative added-mass error stays below 0.2 of its ``tol`` (docs/physics.md), and the
     pose error it causes is about that relative error of the motion: ``0.1 rtol``, the share of
@@ -81,7 +86,7 @@ def bem_tolerance(rtol: float) -> float:
     >>> bem_tolerance(1e-6)
     5e-07
     """
-    return 0.5 * float(rtol)
+    return max(0.5 * float(rtol), MIN_BEM_TOL)
 
 
 def magnus6(xi: NDArray, h: NDArray) -> NDArray:
