@@ -241,7 +241,8 @@ def _run_starts(ocp: GaitOCP, w0s: list[NDArray], workers: int, report: Callable
 
 def _summary_line(sol: Solution, n_ok: int, total: int, best: dict, workers: int, mirrors: int = 0) -> str:
     t = sol.timings
-    skipped = f" ({mirrors} seeds skipped as mirror images, the best start's image solved instead)" if mirrors else ""
+    plural = "s" if mirrors != 1 else ""
+    skipped = f" ({mirrors} seed{plural} skipped as mirror image{plural}, the best start's image solved instead)" if mirrors else ""
     return (
         f"{n_ok}/{total} starts converged{skipped}, {len(sol.local_minima)} distinct local minima; "
         + (f"best J = {best['objective']:.8g} (start {sol.best_start + 1})" if n_ok

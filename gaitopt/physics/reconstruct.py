@@ -43,7 +43,6 @@ from scipy.fft import dct
 
 from gaitopt.physics import se2
 
-
 #: the tightest BEM tolerance :func:`bem_tolerance` asks for (the BEM's term-count rule is
 #: calibrated from 1e-6 to 1e-12: docs/physics.md)
 MIN_BEM_TOL = 1e-12

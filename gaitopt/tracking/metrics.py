@@ -49,12 +49,15 @@ def tracking_metrics(
     return out
 
 
-def simulate_piecewise(model, t: ArrayLike, shape: ShapePath, breaks: ArrayLike, s0: ArrayLike, rtol: float = 1e-8) -> NDArray:
+def simulate_piecewise(
+    model, t: ArrayLike, shape: ShapePath, breaks: ArrayLike, s0: ArrayLike, rtol: float = 1e-8, method: str = "magnus"
+) -> NDArray:
     """:func:`gaitopt.physics.motion.simulate` restarted at every break point of a piecewise shape path.
 
     The shape paths here are smooth between their knots only (``theta''`` jumps there); one
     integration per piece avoids the step rejections at every kink (5x fewer connection
-    evaluations for the tracker's path).  Returns the poses at ``t`` (increasing).
+    evaluations for the tracker's path).  ``method`` as in :func:`~gaitopt.physics.motion.simulate`.
+    Returns the poses at ``t`` (increasing).
 
     Examples
     --------
@@ -74,7 +77,7 @@ def simulate_piecewise(model, t: ArrayLike, shape: ShapePath, breaks: ArrayLike,
     for a, b in zip(br[:-1], br[1:]):
         sel = np.nonzero((t > a) & (t <= b))[0]
         tt = np.unique(np.concatenate([[a], t[sel], [b]]))
-        p = simulate(model, tt, shape, s0=s, rtol=rtol)
+        p = simulate(model, tt, shape, s0=s, rtol=rtol, method=method)
         out[sel] = p[np.searchsorted(tt, t[sel])]
         s = p[-1]
     return out

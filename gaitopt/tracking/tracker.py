@@ -272,7 +272,9 @@ class _Horizon:
         seg = PiecewiseQuadraticShape(tk[k0 : k0 + nw], h, th, dth, U)
         tw, tcw = tk[k0 : k0 + nw + 1], self.tc[k0 * d : (k0 + nw) * d]
         tt = np.unique(np.concatenate([tw, tcw]))
-        poses = simulate_piecewise(self.surrogate, tt, seg.shape_path(), tw[1:-1], x0[4:7], rtol=1e-8)
+        # the initial guess on the cheap surrogate: scipy's DOP853 (the Magnus quadrature saves
+        # connection evaluations, which cost nothing here, and stalls on the spline's kinks)
+        poses = simulate_piecewise(self.surrogate, tt, seg.shape_path(), tw[1:-1], x0[4:7], rtol=1e-8, method="DOP853")
         at = poses[np.searchsorted(tt, tw)], poses[np.searchsorted(tt, tcw)]
         Xs = np.vstack([seg.theta(tw).T, seg.dtheta(tw).T, at[0].T])
         Xc = np.vstack([seg.theta(tcw).T, seg.dtheta(tcw).T, at[1].T])
