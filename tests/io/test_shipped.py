@@ -66,6 +66,7 @@ def test_version_is_the_package_metadata_and_matches_the_source():
 def test_pyproject_packages_name_every_subpackage():
     cfg = read_toml(ROOT / "pyproject.toml")["tool"]["setuptools"]
     subpackages = {"gaitopt"} | {f"gaitopt.{d.parent.name}" for d in (ROOT / "gaitopt").glob("*/__init__.py")}
-    assert set(cfg["packages"]) == subpackages | {"gaitopt.problems"}
+    assert set(cfg["packages"]) == subpackages | {"gaitopt.problems", "gaitopt.data"}  # + the two data folders
+    assert "*.npz" in cfg["package-data"]["gaitopt.data"]
     assert cfg["package-dir"] == {"gaitopt.problems": "problems"}
     assert "*.toml" in cfg["package-data"]["gaitopt.problems"]
