@@ -30,6 +30,7 @@ import gaitopt.cli.inspect
 import gaitopt.cli.simulate
 import gaitopt.cli.solve
 import gaitopt.cli.track
+import gaitopt.optimal.bem_solve
 from gaitopt.cli import main
 from gaitopt.io.toml import read_toml
 
@@ -106,7 +107,8 @@ def sentinels(monkeypatch):
     """Every command's first expensive step raises :class:`Reached`."""
     for module, name in ((gaitopt.cli.solve, "surrogate_for"), (gaitopt.cli.compare, "compare_problem"),
                          (gaitopt.cli.track, "solve_track"), (gaitopt.cli.track, "problem_surrogate"),
-                         (gaitopt.cli.inspect, "surrogate_for"), (gaitopt.cli.simulate, "simulate")):
+                         (gaitopt.cli.inspect, "surrogate_for"), (gaitopt.cli.simulate, "simulate"),
+                         (gaitopt.optimal.bem_solve, "solve")):  # the direct-BEM model needs no table
         monkeypatch.setattr(module, name, reached)
 
 

@@ -45,10 +45,12 @@ COMMANDS = (
     ("simulate", "simulate a gait CSV (t,theta1,theta2) or .mat (sysplotter: alpha1,alpha2,t) with the direct BEM connection"),
     ("table", "build and list connection tables"),
     ("solve", "optimal gait of a problem file (direct collocation + IPOPT, verified with the BEM)"),
+    ("sweep", "optimal gaits over a grid of problem-file values (--set KEY=START:STOP:COUNT), warm-started from neighbours"),
     ("inspect", "curvature-inspection gaits (the paper's design by eye, automated), simulated with the direct BEM"),
     ("compare", "optimal gait vs the curvature-inspection gait for the same target (costs, motion, clearance)"),
     ("reproduce", "regenerate the paper's figures and claims (results/REPORT.md)"),
     ("track", "follow a planar path: the paper's adiabatic gaits and an optimal tracker"),
+    ("chains", "cost of a pi/4 turn for 2- to 6-link chains of the paper body's length (direct BEM), curvature slices"),
     ("problems", "list the shipped problem files (any command taking a problem file accepts their names)"),
     ("init", "write a commented template problem file NAME.toml"),
 )

@@ -5,11 +5,12 @@ from __future__ import annotations
 import argparse
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import replace
 from importlib import import_module
 from pathlib import Path
 
 from gaitopt.errors import UserError
-from gaitopt.io.atomic import check_output_dir
+from gaitopt.io.atomic import check_output_dir, default_output  # noqa: F401 (default_output: the commands import it from here)
 from gaitopt.io.expressions import ExpressionError, evaluate_constant
 from gaitopt.physics.swimmer import Swimmer
 
@@ -38,9 +39,13 @@ def add_swimmer_args(p: argparse.ArgumentParser, defaults: bool = True) -> None:
     p.add_argument("--hinge-gap", type=float, default=default(2.0), help="tip-to-hinge gap (default 2)")
 
 
-def swimmer_from_args(args: argparse.Namespace) -> Swimmer:
+def swimmer_from_args(args: argparse.Namespace, base: Swimmer | None = None) -> Swimmer:
     """The :class:`~gaitopt.physics.swimmer.Swimmer` of the options of :func:`add_swimmer_args`; a bad value
     is a one-line error naming its option.
+
+    With ``base`` (a gait file's body; options absent from ``args`` keep its values) the options
+    given override its parameters; its clearance is kept unless it was the default one and a
+    (``--semi-major``) or b (``--aspect-ratio``) changes: then it is the new size's default.
 
     Examples
     --------
@@ -51,21 +56,23 @@ def swimmer_from_args(args: argparse.Namespace) -> Swimmer:
     ...     print(err)
     --semi-major = 1e-300: a finite number in [0.001, 1000] is allowed
     """
+    given = {k: getattr(args, k) for k in SWIMMER_FLAGS if hasattr(args, k)}
+    if base is None or getattr(args, "decoupled", False):
+        given["hydrodynamics"] = "decoupled" if getattr(args, "decoupled", False) else "coupled"
+    params = {} if base is None else {k: v for k, v in base.as_dict().items() if k != "tol"}
+    if base is not None and replace(base, clearance=None).clearance == base.clearance and any(
+            k in given and given[k] != params[k] for k in ("semi_major", "aspect_ratio")):
+        del params["clearance"]  # the default clearance (0.5 b) follows the new size
     with flag_errors(SWIMMER_FLAGS):
         try:
-            return Swimmer(
-                links=args.links,
-                semi_major=args.semi_major,
-                aspect_ratio=args.aspect_ratio,
-                hinge_gap=args.hinge_gap,
-                hydrodynamics="decoupled" if args.decoupled else "coupled",
-            )
+            return Swimmer(**{**params, **given})
         except ValueError as err:
             raise UserError(str(err)) from None
 
 
 #: the options of :func:`add_swimmer_args` by the :class:`~gaitopt.physics.swimmer.Swimmer` parameter they set
 SWIMMER_FLAGS = {"links": "--links", "semi_major": "--semi-major", "aspect_ratio": "--aspect-ratio", "hinge_gap": "--hinge-gap"}
+
 
 
 def output_folder(value: str | None, default: str | Path) -> Path:

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from gaitopt.cli.common import add_no_build_arg, flag_errors, output_folder, positive_int
+from gaitopt.cli.common import add_no_build_arg, default_output, flag_errors, output_folder, positive_int
 from gaitopt.inspection.compare import NotConverged, compare_problem
 from gaitopt.io.shipped import resolve_problem
 from gaitopt.optimal.problem import load_problem
@@ -27,7 +26,7 @@ def register(sub) -> None:
         "2 bad input, 3 the optimum costs more than an inspection gait that meets the same target.",
     )
     p.add_argument("problem", help="problem file (TOML) with a rotation (beta) or sideways (y) target")
-    p.add_argument("--out", help="output folder (default results/compare_<problem name>/)")
+    p.add_argument("--out", help="output folder (default gaitopt-out/compare_<problem name>/)")
     p.add_argument("--starts", type=positive_int, help="multistart loops besides the inspection seed (default: solver.starts)")
     p.add_argument("--workers", type=positive_int, help="worker processes (default: min(starts, CPUs))")
     add_no_build_arg(p)
@@ -40,7 +39,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compare, print both gaits' poses and costs; exit 1 if not converged, 3 if the optimum costs more."""
     problem = load_problem(resolve_problem(args.problem))
-    out = output_folder(args.out, Path("results") / f"compare_{problem.name}")
+    out = output_folder(args.out, default_output(f"compare_{problem.name}"))
     try:
         with flag_errors(FLAGS):
             res = compare_problem(problem, out, starts=args.starts, workers=args.workers, verbose=args.verbose,

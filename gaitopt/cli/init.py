@@ -21,7 +21,7 @@ TEMPLATE = '''\
 # Every key is documented in docs/problem-files.md; only [target] is required, and the values
 # below are the defaults unless a comment says otherwise.  Numbers may be strings with pi:
 # "pi/4", "-pi/2", "2*pi".
-name = "{name}"                  # output folder results/<name>/ (letters, digits, _ - .)
+name = "{name}"                  # output folder gaitopt-out/<name>/ (letters, digits, _ - .)
 description = "net rotation pi/6 per cycle, minimum path effort"
 objective = "{objective}"                # path (integral of |theta'|^2), energy or torque
 
@@ -86,7 +86,7 @@ def template(name: str, objective: str = "path", file: str | None = None) -> str
     Examples
     --------
     >>> template("my_turn").splitlines()[5]
-    'name = "my_turn"                  # output folder results/<name>/ (letters, digits, _ - .)'
+    'name = "my_turn"                  # output folder gaitopt-out/<name>/ (letters, digits, _ - .)'
     """
     if not NAME.match(name):
         raise UserError(f"init: name {name!r}: letters, digits, '_', '-' and '.' are allowed")

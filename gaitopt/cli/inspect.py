@@ -15,6 +15,7 @@ import numpy as np
 from gaitopt.cli.common import (
     add_no_build_arg,
     add_swimmer_args,
+    default_output,
     finite_float,
     flag_errors,
     output_folder,
@@ -55,7 +56,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--period", type=finite_float, default=2.0 * math.pi, help="duration of one cycle (default 2 pi)")
     p.add_argument("--samples", type=int, default=401, help=f"output samples per cycle, {MIN_SAMPLES} to {MAX_SAMPLES} (default 401)")
     p.add_argument("--margin", type=float, default=0.0, help="extra clearance kept by the design (default 0)")
-    p.add_argument("--out", default=None, help="output folder (default results/inspect_<kind>_<links>link)")
+    p.add_argument("--out", default=None, help="output folder (default gaitopt-out/inspect_<kind>_<links>link)")
 
 
 def register(subparsers) -> None:
@@ -112,7 +113,7 @@ def _setup(args: argparse.Namespace, default_name: str | None = None) -> tuple[S
     margin = getattr(args, "margin", 0.0)
     if not (np.isfinite(margin) and margin >= 0):
         raise UserError(f"--margin: {margin!r}: a finite clearance margin >= 0 is required")
-    out = None if default_name is None else output_folder(args.out, Path("results") / f"{default_name}_{sw.links}link")
+    out = None if default_name is None else output_folder(args.out, default_output(f"{default_name}_{sw.links}link"))
     return sw, surrogate_for(sw), out
 
 

@@ -6,7 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
-from gaitopt.cli.common import add_no_build_arg, output_folder
+from gaitopt.cli.common import add_no_build_arg, default_output, output_folder
 from gaitopt.errors import UserError
 from gaitopt.io.shipped import resolve_problem
 from gaitopt.physics.swimmer import InvalidShapeError
@@ -18,9 +18,11 @@ def register(sub) -> None:
     """Add ``gaitopt track PROBLEM.toml [--out DIR]`` to the subparsers ``sub``."""
     p = sub.add_parser("track", help="follow a planar path: the paper's adiabatic gaits and an optimal tracker")
     p.add_argument("problem", help="tracking problem file (problems/track_*.toml)")
-    p.add_argument("--out", help="output folder (default results/<problem name>/)")
+    p.add_argument("--out", help="output folder (default gaitopt-out/<problem name>/)")
     p.add_argument("--no-animation", action="store_true", help="skip the GIFs")
     p.add_argument("--weight", type=float, help="override track.optimal.weight (the tracking term's weight)")
+    p.add_argument("--family", choices=("circle", "optimal"), help="override [family] kind: the paper's circle family "
+                   "(5.1) or the family of minimum-effort gaits over the turning rate")
     p.add_argument("--summary-only", action="store_true", help="write tracking.json only")
     p.add_argument("--quiet", action="store_true", help="only the summary lines")
     add_no_build_arg(p)
@@ -63,9 +65,11 @@ def run_sweep(args: argparse.Namespace, problem: TrackProblem, out_dir: Path, sa
 def run(args: argparse.Namespace) -> int:
     """Run ``gaitopt track``: solve the problem's methods and write the outputs (or the ``--sweep``)."""
     problem = load_track_problem(resolve_problem(args.problem))
-    out_dir = output_folder(args.out, Path("results") / problem.name)
+    out_dir = output_folder(args.out, default_output(problem.name))
     if args.no_animation:
         problem.animate = False
+    if args.family is not None:
+        problem.family = args.family
     if args.weight is not None:
         if not (math.isfinite(args.weight) and args.weight >= 0):
             raise UserError(f"--weight {args.weight!r}: a number >= 0 is allowed")

@@ -36,9 +36,11 @@ from gaitopt.inspection.report import simulate_gait
 from gaitopt.inspection.stokes import enclosed_curvatures
 from gaitopt.io.atomic import check_output_dir, output_set, write_json, write_text, write_with
 from gaitopt.io.gaitfile import Gait, write_gait
+from gaitopt.optimal.export import exported_gait
 from gaitopt.optimal.multistart import solve_problem
 from gaitopt.optimal.objectives import gait_costs
 from gaitopt.optimal.problem import Problem
+from gaitopt.physics.motion import simulate
 from gaitopt.physics.swimmer import Swimmer
 from gaitopt.plotting.common import figure_png, new_figure
 from gaitopt.plotting.gait import gait_figure
@@ -148,7 +150,9 @@ def _write_inspection(out: Path, problem, sur, insp: LoopGait, gait: Gait, costs
         "achieved_bem": gait.poses[-1].tolist(),
         "costs": costs,
     }
-    paths = write_gait(out, gait, info)
+    written, meta = exported_gait(sw, gait.t, gait.theta, gait.dtheta, bem=gait.poses,
+                                  surrogate=simulate(sur, gait.t, insp.path()))
+    paths = write_gait(out, written, {**meta, **info})
     comp = "omega" if problem.target.beta else "v"
     fig = figure_png(gait_figure(gait, sw, sur, title=f"inspection gait ({insp.kind})", component=comp,
                                  theta_max=problem.gait.theta_max))
@@ -193,6 +197,9 @@ def compare_problem(problem: Problem, out_dir: str | Path, surrogate=None, start
     """
     say = progress or (lambda s: None)
     t0 = time.perf_counter()
+    if problem.objective == "efficiency":  # the inspection designs meet a given target
+        raise UserError(f"{problem.source}: objective = 'efficiency': compare needs a [target]; "
+                        "'path', 'energy' or 'torque' is allowed")
     sw = problem.swimmer
     out = check_output_dir(out_dir, "out_dir")
     sur = surrogate_for(sw) if surrogate is None else surrogate

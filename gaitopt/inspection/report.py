@@ -20,6 +20,7 @@ from gaitopt.inspection.design import sideways_gait, zero_curvature_points
 from gaitopt.inspection.loops import LoopGait
 from gaitopt.io.atomic import output_set, write_json, write_text, write_with
 from gaitopt.io.gaitfile import Gait, write_gait
+from gaitopt.optimal.export import exported_gait
 from gaitopt.optimal.objectives import gait_costs
 from gaitopt.physics.motion import simulate
 from gaitopt.physics.swimmer import Swimmer
@@ -76,13 +77,15 @@ def export_gait(out_dir: str | Path, swimmer: Swimmer, g: LoopGait, gait: Gait, 
     output set (:func:`gaitopt.io.atomic.output_set`): previous set or new set, never a mix.
     """
     report = gait_report(swimmer, g, gait, surrogate)
-    info = {"source": "inspection", "swimmer": swimmer.as_dict(), "design": g.design, **report, **(extra or {})}
+    predicted = None if surrogate is None else simulate(surrogate, gait.t, g.path())
+    written, meta = exported_gait(swimmer, gait.t, gait.theta, gait.dtheta, bem=gait.poses, surrogate=predicted)
+    info = {**meta, "source": "inspection", "swimmer": swimmer.as_dict(), "design": g.design, **report, **(extra or {})}
     comp = "v" if g.kind == "sideways" else "omega"
     x, y, b = report["achieved_bem"]
     title = f"inspection gait ({g.kind}): final pose (BEM) {x:.4g}, {y:.4g}, {b:.4g}"
     png = figure_png(gait_figure(gait, swimmer, surrogate, title=title, component=comp))
     with output_set(out_dir) as stage:
-        paths = write_gait(stage, gait, info)
+        paths = write_gait(stage, written, info)
         paths["png"] = stage / "gait.png"
         write_with(paths["png"], lambda tmp: tmp.write_bytes(png))
     return {"paths": {k: str(Path(out_dir) / v.name) for k, v in paths.items()}, **report}

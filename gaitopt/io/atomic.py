@@ -163,6 +163,23 @@ _WRITE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EP
 _TAG = ".gaitopt-"
 
 
+#: where the commands (and the Python API's runs) write when not given an output folder: a folder of
+#: the working directory that git ignores (.gitignore), so a run never overwrites the repository's
+#: committed results/ (results/regenerate.sh writes those with ``--out results/...``)
+DEFAULT_OUT = Path("gaitopt-out")
+
+
+def default_output(name: str) -> Path:
+    """The default output folder of a run called ``name``: ``gaitopt-out/<name>``.
+
+    Examples
+    --------
+    >>> default_output("rotate_pi4").as_posix()
+    'gaitopt-out/rotate_pi4'
+    """
+    return DEFAULT_OUT / name
+
+
 def check_output_dir(path: str | os.PathLike, name: str = "out_dir") -> Path:
     """Check, before anything is computed, that ``path`` is (or can be created as) a writable folder.
 

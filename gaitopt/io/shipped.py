@@ -64,7 +64,7 @@ def shipped_problems() -> list[ShippedProblem]:
     Examples
     --------
     >>> [p.name for p in shipped_problems()][:2]
-    ['rotate_pi2_from_straight', 'rotate_pi2_from_straight_2link']
+    ['forward_efficiency', 'rotate_pi2_from_straight']
     """
     out = []
     for f in sorted(problems_folder().glob("*.toml")):
@@ -86,10 +86,10 @@ def resolve_problem(text: str | Path) -> Path:
     >>> resolve_problem("rotate_pi4").name
     'rotate_pi4.toml'
     >>> try:
-    ...     resolve_problem("rotate_pi5")
+    ...     resolve_problem("sidways")
     ... except UserError as err:
     ...     print(err)
-    rotate_pi5: no such problem file, and no shipped problem of that name (close: rotate_pi4, rotate_pi4_2link, rotate_pi4_torque; all: gaitopt problems)
+    sidways: no such problem file, and no shipped problem of that name (close: sideways, sideways_4link, sideways_2link; all: gaitopt problems)
     """
     path = Path(text)
     if path.exists():

@@ -18,7 +18,7 @@ from typing import Any
 from gaitopt.errors import UserError, config_error
 from gaitopt.io.expressions import ExpressionError, evaluate_constant
 
-#: a problem's ``name``: one folder name below results/ (no separators, not ``.``/``..``, not hidden)
+#: a problem's ``name``: one folder name below gaitopt-out/ (no separators, not ``.``/``..``, not hidden)
 OUTPUT_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}\Z")
 
 if sys.version_info >= (3, 11):
@@ -178,7 +178,7 @@ class SectionReader:
         return value
 
     def output_name(self, name: str, default: str) -> str:
-        """A name that becomes one folder below ``results/``: :data:`OUTPUT_NAME` (no path separators,
+        """A name that becomes one folder below ``gaitopt-out/``: :data:`OUTPUT_NAME` (no path separators,
         not ``.`` or ``..``, not hidden, at most 100 characters); ``default`` (the file's stem) is
         checked too.
 
@@ -192,7 +192,7 @@ class SectionReader:
         gaitopt.errors.UserError: p.toml: name = '..': letters, digits, '_', '-' and '.' (not first), ...
         """
         allowed = ("letters, digits, '_', '-' and '.' (not first), at most 100 characters, are allowed "
-                   "(one folder name: the output folder results/<name>)")
+                   "(one folder name: the default output folder gaitopt-out/<name>)")
         if name not in self.table and not OUTPUT_NAME.match(default):
             self._seen.add(name)
             raise self.error(name, default, f"the default (the file's name) is not usable: set name; {allowed}")

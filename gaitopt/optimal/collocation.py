@@ -85,9 +85,9 @@ def reconstruction_rhs(A_vec, dtheta, beta, scale: Sequence[float] = (1.0, 1.0, 
     Parameters
     ----------
     A_vec
-        The connection ``A`` (3 x 2) at the shape, column-major as a 6-vector (``ca.vec(A)``).
+        The connection ``A`` (3 x n) at the shape, column-major as a 3n-vector (``ca.vec(A)``).
     dtheta
-        ``theta'`` (2-vector).
+        ``theta'`` (n-vector).
     beta
         The heading.
     scale
@@ -99,8 +99,9 @@ def reconstruction_rhs(A_vec, dtheta, beta, scale: Sequence[float] = (1.0, 1.0, 
     >>> ca.Function("f", [th, v, b], [reconstruction_rhs(th, v, b)])([0, 0, 1, 0, 0, 0], [2, 0], 0).full().ravel() + 0.0
     array([ 0.,  0., -2.])
     """
-    A = [[A_vec[i], A_vec[3 + i]] for i in range(3)]
-    rate = se2.reconstruction(beta, se2.body_velocity(A, [dtheta[0], dtheta[1]]))
+    n = dtheta.shape[0] if hasattr(dtheta, "shape") else len(dtheta)  # n joint angles (3 x n connection)
+    A = [[A_vec[3 * j + i] for j in range(n)] for i in range(3)]
+    rate = se2.reconstruction(beta, se2.body_velocity(A, [dtheta[j] for j in range(n)]))
     return ca.vertcat(*[r / c if c != 1.0 else r for r, c in zip(rate, scale)])
 
 

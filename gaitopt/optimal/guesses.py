@@ -69,7 +69,8 @@ def reconstruct(surrogate, t: NDArray, theta: NDArray, dtheta: NDArray) -> NDArr
     [0.0, 0.0, 1.0]
     """
     A = np.asarray(surrogate.connection(theta))
-    xi = se2.body_velocity([[A[:, i, 0], A[:, i, 1]] for i in range(3)], [dtheta[:, 0], dtheta[:, 1]])
+    n = A.shape[-1]  # any number of joint angles
+    xi = se2.body_velocity([[A[:, i, k] for k in range(n)] for i in range(3)], [dtheta[:, k] for k in range(n)])
     beta = cumulative_trapezoid(xi[2], t, initial=0.0)
     xdot, ydot, _ = se2.reconstruction(beta, xi)
     x = cumulative_trapezoid(xdot, t, initial=0.0)
@@ -248,6 +249,10 @@ def curvature_loops(problem: Problem, surrogate, count: int, step: float = 0.04)
     return out[:count]
 
 
+#: the body's symmetries as maps of the shape: ``theta -> P theta``
+SYMMETRY_MATRIX = {"negate": -np.eye(2), "swap": np.array([[0.0, 1.0], [1.0, 0.0]])}
+
+
 def mirrored(guess: ShapeGuess, symmetry: str, period: float, label: str = "") -> ShapeGuess:
     """The image of a loop under a symmetry of the body (``"negate"``: ``theta -> -theta``, ``"swap"``:
     the two angles exchanged), to be sized and directed by :func:`fit_loop` (``scaled`` about its mean).
@@ -258,7 +263,7 @@ def mirrored(guess: ShapeGuess, symmetry: str, period: float, label: str = "") -
     >>> g.theta(np.array([0.0])).round(6).tolist()
     [[-1.2, -0.5]]
     """
-    P = -np.eye(2) if symmetry == "negate" else np.array([[0.0, 1.0], [1.0, 0.0]])
+    P = SYMMETRY_MATRIX[symmetry]
     centre = guess.theta(np.linspace(0.0, period, 256, endpoint=False)).mean(axis=0) @ P.T
 
     def make(f: float) -> ShapeGuess:

@@ -30,13 +30,14 @@ STATUS_EXPLAINED = {
     "Search_Direction_Becomes_Too_Small": "IPOPT's steps became too small before convergence (a badly scaled or degenerate problem)",
     "Diverging_Iterates": "IPOPT's iterates diverged",
     "Error_In_Step_Computation": "IPOPT could not compute a step (singular KKT system)",
-    "Invalid_Number_Detected": "IPOPT met NaN or Inf in the problem functions (a shape left the table grid?)",
+    "Invalid_Number_Detected": "IPOPT met NaN or Inf in the problem functions (a shape left the table grid, or with the direct BEM links touched: raise swimmer.clearance or gait.clearance_safety)",
     "User_Requested_Stop": "the solve was interrupted",
     "Not_Enough_Degrees_Of_Freedom": "the problem has more equality constraints than variables",
 }
 
-#: IPOPT options every transcription uses (each adds its own, and the problem file's pass-through wins)
-IPOPT_DEFAULTS = {"linear_solver": "mumps", "hessian_approximation": "exact"}
+#: IPOPT options every transcription uses (each adds its own, and the problem file's pass-through wins);
+#: ``sb`` suppresses IPOPT's banner in every log and printout (solve, track, sweep)
+IPOPT_DEFAULTS = {"linear_solver": "mumps", "hessian_approximation": "exact", "sb": "yes"}
 
 
 def explain_status(status: str) -> str:

@@ -11,12 +11,8 @@ one place where an NLP result becomes a :class:`~gaitopt.optimal.solution.Soluti
 
 from __future__ import annotations
 
-import ctypes
 import multiprocessing as mp
 import os
-import signal
-import sys
-import threading
 import time
 from collections.abc import Callable, Sequence
 
@@ -25,51 +21,22 @@ from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from gaitopt.io.atomic import write_text
+from gaitopt.optimal.efficiency import seed_problem
 from gaitopt.optimal.feasibility import enforce_clearance
-from gaitopt.optimal.guesses import ShapeGuess, initial_loops, mirrored
+from gaitopt.optimal.guesses import SYMMETRY_MATRIX, ShapeGuess, initial_loops, mirrored
 from gaitopt.optimal.ipopt import explain_status
 from gaitopt.optimal.nlp import GaitOCP
+from gaitopt.optimal.pool import die_with_parent, worker_pool  # noqa: F401 (die_with_parent re-exported)
 from gaitopt.optimal.problem import Problem, Target
+from gaitopt.optimal.sensitivity import active_constraints
 from gaitopt.optimal.solution import Solution
 from gaitopt.surrogate.store import surrogate_for
 
 _WORKER: dict = {}
 
-#: Linux prctl option: the signal a process receives when its parent dies
-PR_SET_PDEATHSIG = 1
-
-
-def die_with_parent(parent: int, poll_s: float = 1.0) -> None:
-    """Make this (worker) process exit when the process ``parent`` dies, even by ``kill -9``.
-
-    On Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill it; everywhere a daemon
-    thread also polls ``os.getppid()`` every ``poll_s`` seconds and exits when the parent changed.
-
-    Examples
-    --------
-    >>> die_with_parent(os.getppid())  # doctest: +SKIP
-    """
-    if sys.platform.startswith("linux"):
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-        except (OSError, AttributeError):
-            pass
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(poll_s)
-        os._exit(1)
-
-    if os.getppid() != parent:  # the parent died before the prctl
-        os._exit(1)
-    threading.Thread(target=watch, name="gaitopt-parent-watch", daemon=True).start()
-
-
 def _worker_init(parent: int, ocp: GaitOCP | None, problem: Problem, surrogate) -> None:
-    """Worker start: ignore Ctrl-C (the parent handles it), die with the parent, one BLAS thread,
+    """Worker start (in a :func:`~gaitopt.optimal.pool.worker_pool`): one BLAS thread,
     and the OCP: inherited already built (fork) or built here (spawn)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    die_with_parent(parent)
     _WORKER["limits"] = threadpool_limits(1)
     if ocp is None:
         ocp = GaitOCP(problem, surrogate)
@@ -109,6 +76,7 @@ def solution_from_raw(ocp: GaitOCP, raw: dict, target=None, label: str = "") -> 
         label=label,
         success=raw["success"],
         explanation=explain_status(raw["status"]),
+        active=active_constraints(ocp, raw) if isinstance(ocp, GaitOCP) and "g" in raw else None,
     )
 
 
@@ -139,37 +107,90 @@ def progress_line(index: int, total: int, label: str, raw: dict) -> str:
     )
 
 
+def _polyline_distance(a: NDArray, b: NDArray) -> float:
+    """Largest distance from the points of closed loop ``a`` (n, 2) to the closed polyline through ``b`` (m, 2)."""
+    p, q = b, np.roll(b, -1, axis=0)
+    d = q - p
+    s = np.clip(np.einsum("nmk,mk->nm", a[:, None, :] - p[None], d) / np.maximum(np.einsum("mk,mk->m", d, d), 1e-300), 0.0, 1.0)
+    return float(np.max(np.min(np.linalg.norm(a[:, None, :] - (p[None] + s[..., None] * d[None]), axis=-1), axis=1)))
+
+
+#: the images of a loop compared: the identity and the body's symmetries (:data:`~gaitopt.optimal.guesses.SYMMETRY_MATRIX`)
+LOOP_IMAGES = {"same": np.eye(2), **SYMMETRY_MATRIX, "negate+swap": SYMMETRY_MATRIX["negate"] @ SYMMETRY_MATRIX["swap"]}
+
+
+def same_loop(a: NDArray, b: NDArray, tol: float) -> str | None:
+    """How closed loop ``b`` is the same as ``a`` (samples over one period, (n, 2) each), or None.
+
+    The loops are compared as point sets (so modulo phase shift and traversal direction): the
+    symmetric distance between the points of one and the polyline through the other, for ``b``
+    and its images under the body's symmetries (:data:`LOOP_IMAGES`); returns the first image
+    within ``tol`` radians (``"same"``, ``"negate"``, ``"swap"``, ``"negate+swap"``).
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 2 * np.pi, 100, endpoint=False)
+    >>> loop = np.c_[1.0 + 0.3 * np.cos(t), 0.5 + 0.2 * np.sin(t)]
+    >>> same_loop(loop, -np.roll(loop[::-1], 17, axis=0), 1e-3), same_loop(loop, loop + 0.1, 1e-3)
+    ('negate', None)
+    """
+    n = b.shape[-1]  # n > 2 joint angles: the mirror image only (every chain is symmetric about its axis)
+    images = LOOP_IMAGES if n == 2 else {"same": np.eye(n), "negate": -np.eye(n)}
+    for name, P in images.items():
+        image = b @ P.T
+        if max(_polyline_distance(a, image), _polyline_distance(image, a)) <= tol:
+            return name
+    return None
+
+
+def group_loops(loops: Sequence[tuple[float, NDArray]], rel_tol: float = 1e-4, shape_tol: float = 1e-2) -> list[list[int]]:
+    """Indices of ``(objective, loop samples)`` grouped into distinct minima, each group in input order.
+
+    Two entries are one minimum when their objectives agree to ``rel_tol`` (relative, or absolute
+    below 1) and the loops are the same modulo phase, direction and the body's symmetries
+    (:func:`same_loop` within ``shape_tol`` radians).
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 1.0, 64, endpoint=False)
+    >>> a = np.c_[np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)]
+    >>> group_loops([(1.0, a), (1.0, a[::-1]), (1.0, 2 * a)])
+    [[0, 1], [2]]
+    """
+    groups: list[list[int]] = []
+    for i, (obj, th) in enumerate(loops):
+        for gr in groups:
+            ref_obj, ref = loops[gr[0]]
+            if abs(obj - ref_obj) <= rel_tol * max(1.0, abs(ref_obj)) and same_loop(ref, th, shape_tol) is not None:
+                gr.append(i)
+                break
+        else:
+            groups.append([i])
+    return groups
+
+
 def distinct_minima(results: Sequence[tuple[int, dict]], ocp: GaitOCP, rel_tol: float = 1e-4, shape_tol: float = 1e-2):
     """Group converged starts into distinct local minima (best first).
 
     Two converged starts are the same minimum when their objectives agree to ``rel_tol`` and their
-    shape loops (sampled at 200 points) lie within ``shape_tol`` radians of each other.
+    shape loops (sampled at 200 points) are the same loop modulo phase shift, traversal direction
+    and the body's symmetries, within ``shape_tol`` radians (:func:`group_loops`); ``images``
+    says how each start's loop relates to the group's first.
     """
-    ts = np.linspace(0.0, ocp.T, 200)
-    groups: list[dict] = []
-    for index, raw in sorted(results, key=lambda r: r[1]["objective"]):
-        if not raw["success"]:
-            continue
-        th = ocp.trajectory(raw["w"]).theta(ts)
-        for gr in groups:
-            if abs(raw["objective"] - gr["objective"]) <= rel_tol * max(1.0, abs(gr["objective"])):
-                dist = np.max(np.min(np.linalg.norm(th[:, None, :] - gr["_theta"][None, :, :], axis=-1), axis=1))
-                if dist <= shape_tol:
-                    gr["starts"].append(index)
-                    break
-        else:
-            pose = ocp.trajectory(raw["w"]).final_pose()
-            groups.append(
-                {
-                    "objective": raw["objective"],
-                    "starts": [index],
-                    "centre": th.mean(axis=0).tolist(),
-                    "final_pose_nlp": pose.tolist(),
-                    "_theta": th,
-                }
-            )
-    for gr in groups:
-        gr.pop("_theta")
+    ts = np.linspace(0.0, ocp.T, 200, endpoint=not ocp.problem.gait.closed)
+    done = [(index, raw) for index, raw in sorted(results, key=lambda r: r[1]["objective"]) if raw["success"]]
+    loops = [(raw["objective"], ocp.trajectory(raw["w"]).theta(ts)) for _, raw in done]
+    groups = []
+    for members in group_loops(loops, rel_tol, shape_tol):
+        index, raw = done[members[0]]
+        ref = loops[members[0]][1]
+        groups.append({
+            "objective": raw["objective"],
+            "starts": [done[m][0] for m in members],
+            "images": [same_loop(ref, loops[m][1], shape_tol) for m in members],
+            "centre": ref.mean(axis=0).tolist(),
+            "final_pose_nlp": ocp.trajectory(raw["w"]).final_pose().tolist(),
+        })
     return groups
 
 
@@ -179,7 +200,7 @@ def _start_vectors(ocp: GaitOCP, starts: int, initial_guesses: Sequence | None
     mirror image of another under a symmetry of the body (:func:`~gaitopt.optimal.guesses.curvature_loops`:
     they lead to the same cost); also the number of seeded loops skipped so and that symmetry."""
     given = list(initial_guesses or [])
-    seeded = initial_loops(ocp.problem, ocp.surrogate, starts)
+    seeded = initial_loops(seed_problem(ocp.problem), ocp.surrogate, starts)
     kept = [g for g in seeded if getattr(g, "mirror_of", None) is None]
     guesses = given + kept
     if not guesses:
@@ -217,26 +238,23 @@ def _run_starts(ocp: GaitOCP, w0s: list[NDArray], workers: int, report: Callable
         for i, w0 in enumerate(w0s):
             report(i, ocp.solve_raw(w0, p))
         return ocp.timings["build_s"]
-    ctx = mp.get_context("fork" if fork else "spawn")
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None  # workers start ignoring Ctrl-C
-    try:
-        pool = ctx.Pool(workers, _worker_init, (os.getpid(), ocp if fork else None, ocp.problem, ocp.surrogate))
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
     build = []
-    try:
+    with worker_pool(workers, _worker_init, (os.getpid(), ocp if fork else None, ocp.problem, ocp.surrogate)) as pool:
         for index, raw in pool.imap_unordered(_worker_solve, [(i, w0, p) for i, w0 in enumerate(w0s)]):
             build.append(raw.get("build_s", 0.0))
             report(index, raw)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
     return ocp.timings["build_s"] if fork else max(build)
+
+
+def minima_phrase(n: int) -> str:
+    """``"1 distinct local minimum"``, ``"3 distinct local minima"``.
+
+    Examples
+    --------
+    >>> minima_phrase(1), minima_phrase(2)
+    ('1 distinct local minimum', '2 distinct local minima')
+    """
+    return f"{n} distinct local minim{'um' if n == 1 else 'a'}"
 
 
 def _summary_line(sol: Solution, n_ok: int, total: int, best: dict, workers: int, mirrors: int = 0) -> str:
@@ -244,7 +262,7 @@ def _summary_line(sol: Solution, n_ok: int, total: int, best: dict, workers: int
     plural = "s" if mirrors != 1 else ""
     skipped = f" ({mirrors} seed{plural} skipped as mirror image{plural}, the best start's image solved instead)" if mirrors else ""
     return (
-        f"{n_ok}/{total} starts converged{skipped}, {len(sol.local_minima)} distinct local minima; "
+        f"{n_ok}/{total} starts converged{skipped}, {minima_phrase(len(sol.local_minima))}; "
         + (f"best J = {best['objective']:.8g} (start {sol.best_start + 1})" if n_ok
            else "none converged: " + explain_status(best["status"]))
         + f"; NLP + solver build {t['build_s']:.2f} s, {total} solves {t['all_starts_s']:.2f} s, "

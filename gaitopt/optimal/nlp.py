@@ -50,10 +50,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gaitopt.errors import UserError
-from gaitopt.optimal import objectives
+from gaitopt.optimal import efficiency, objectives
 from gaitopt.optimal.collocation import Constraints, DirectCollocation, bound_violation, reconstruction_rhs
 from gaitopt.optimal.guesses import as_shape_guess, fit_loop, initial_loops, phase_at_max_theta1, reconstruct
-from gaitopt.optimal.problem import Problem, Target
+from gaitopt.optimal.problem import Problem, Target, joint_bounds
 from gaitopt.optimal.trajectory import Trajectory
 from gaitopt.surrogate.jets import multi_indices, taylor
 
@@ -198,7 +198,7 @@ class GaitOCP(DirectCollocation):
             )
         if "distance" not in surrogate.casadi():
             raise ValueError("the surrogate has no CasADi distance function (build it from a table)")
-        self.order = 2 if objectives.NEEDS_ACCELERATION[problem.objective] else 1
+        self.order = 2 if objectives.NEEDS_ACCELERATION[problem.effort] else 1
         self.nq = 2 * self.order
         self.nz = self.nq + 3
         self.N, self.T = self.n, g.period
@@ -211,11 +211,18 @@ class GaitOCP(DirectCollocation):
         self.pose_scale = np.array([self.length, self.length, 1.0])
         # the NLP minimises J / objective_scale (M_r ~ m l^2 is large for energy and torque)
         m0 = 0.5 * float(np.trace(surrogate.metric(np.zeros(2))))
-        self.objective_scale = {"path": 1.0, "energy": m0, "torque": m0 * m0}[problem.objective]
+        self.effort_scale = {"path": 1.0, "energy": m0, "torque": m0 * m0}[problem.effort]
+        self.objective_scale = self.effort_scale
+        self.efficiency = problem.efficiency if problem.objective == "efficiency" else None
+        #: the joint-rate bound: gait.rate_max, for efficiency at most efficiency.max_step per interval
+        self.rate_max = efficiency.rate_bound(problem)
+        if self.efficiency is not None:  # the NLP minimises -eta l^-1 effort_scale^(1/k) (gaitopt.optimal.efficiency)
+            e = self.efficiency
+            self.objective_scale = (self.length if e.component < 2 else 1.0) / self.effort_scale ** (1.0 / e.k)
         # phase of a closed loop with only the rotation targeted is free: pin theta_1'(0) = 0
         self.pin_phase = g.closed and g.start is None and not ({0, 1} & set(self.components))
         self.index = np.arange(self.N * (self.d + 1) * self.nz).reshape(self.N, self.d + 1, self.nz)
-        self.n_metric = 0 if not objectives.NEEDS_METRIC[problem.objective] else (9 if self.order == 2 else 3)
+        self.n_metric = 0 if not objectives.NEEDS_METRIC[problem.effort] else (9 if self.order == 2 else 3)
 
     # -- layout ---------------------------------------------------------------------------------
     @property
@@ -249,7 +256,7 @@ class GaitOCP(DirectCollocation):
             if self.order == 2:
                 dM = [[[m[3 + 3 * k], m[4 + 3 * k]], [m[4 + 3 * k], m[5 + 3 * k]]] for k in range(2)]
         acc = [u[0], u[1]] if self.order == 2 else None
-        L = objectives.integrand(self.problem.objective, [rate[0], rate[1]], acc, M, dM)
+        L = objectives.integrand(self.problem.effort, [rate[0], rate[1]], acc, M, dM)
         return ca.Function("f", [z, u, a], [zdot, L], ["z", "u", "a"], ["zdot", "L"])
 
     # -- the splines as Taylor models ----------------------------------------------------------
@@ -321,11 +328,14 @@ class GaitOCP(DirectCollocation):
             cons.add(zT[nq + i] - (p[i] / self.length if i < 2 else p[i]), 0.0, 0.0)
         if self.pin_phase and self.order == 1:
             cons.add(ca.mtimes(Zall[0, 0 : d + 1], ca.DM(self.colloc.C[:, 0])) / h, 0.0, 0.0)
-        if g.rate_max is not None and self.order == 1:
-            cons.add(u, -g.rate_max, g.rate_max)
+        self.rate_rows = (len(cons), len(cons) + (2 * N * d if self.rate_max is not None and self.order == 1 else 0))
+        if self.rate_max is not None and self.order == 1:
+            cons.add(u, -self.rate_max, self.rate_max)
         self.n_core = len(cons)
         cons.add(fields["distance"], self.clearance, math.inf)  # d_pq(theta) >= clearance
-        J = ca.mtimes(Lc, ca.DM(self.quadrature_weights() / self.objective_scale))
+        J = ca.mtimes(Lc, ca.DM(self.quadrature_weights() / self.effort_scale))
+        if self.efficiency is not None:  # maximise eta = z / (T^(k-1) J)^(1/k), z scaled by l
+            J = -efficiency.efficiency(zT[nq + self.efficiency.component], J, self.T, self.efficiency.k)
         return w, p, th0s, Ys, J, cons.expr(), cons
 
     def _nlp(self) -> tuple[dict, dict]:
@@ -377,9 +387,9 @@ class GaitOCP(DirectCollocation):
         """Variable bounds: shape box, ``s(0) = e``, start shape, phase pin / rate bound for order 2."""
         g, nq = self.problem.gait, self.nq
         hi = np.full(self.nz, np.inf)
-        hi[0:2] = g.theta_max
-        if self.order == 2 and g.rate_max is not None:
-            hi[2:4] = g.rate_max
+        hi[0:2] = joint_bounds(g, 2)
+        if self.order == 2 and self.rate_max is not None:
+            hi[2:4] = self.rate_max
         lbx, ubx = (b.reshape(self.index.shape) for b in self.state_bounds(-hi, hi, self.N * (self.d + 1)))
         lbx[0, 0, nq:] = ubx[0, 0, nq:] = 0.0
         if g.start is not None:
@@ -419,8 +429,11 @@ class GaitOCP(DirectCollocation):
         warm start with its multipliers), or a start vector.
         """
         target = self.problem.target if target is None else target
+        seeds = efficiency.seed_problem(self.problem)  # efficiency: loops sized for a small displacement
+        if self.efficiency is not None:
+            target = seeds.target
         if initial_guess is None:
-            initial_guess = initial_loops(self.problem, self.surrogate, 1)[0]
+            initial_guess = initial_loops(seeds, self.surrogate, 1)[0]
         if getattr(initial_guess, "nlp_vector", None) is not None:
             w = np.asarray(initial_guess.nlp_vector, dtype=float)
             if w.size == self.n_variables:
@@ -435,7 +448,7 @@ class GaitOCP(DirectCollocation):
             guess = fit_loop(guess, self.problem, self.surrogate, target)
         if self.pin_phase:
             guess = phase_at_max_theta1(guess, self.T)
-        lim = self.problem.gait.theta_max
+        lim = joint_bounds(self.problem.gait, 2)
         tt = self.times()
         tu = np.unique(np.concatenate([tt.reshape(-1), np.linspace(0.0, self.T, 20 * self.N + 1)]))
         th_u = np.clip(guess.theta(tu), -lim, lim)
@@ -472,6 +485,7 @@ class GaitOCP(DirectCollocation):
         w = res["x"]
         return {
             "w": w,
+            "g": res["g"],
             "lam_x": res["lam_x"],
             "lam_g": res["lam_g"],
             "objective": res["f"] * self.objective_scale,

@@ -1,6 +1,6 @@
 """Gait costs: path effort, kinetic energy and joint torque, for numpy samples and CasADi symbols.
 
-With the shape ``theta`` (2), its rate ``v = theta'`` and acceleration ``a = theta''``, and the
+With the shape ``theta`` (n joint angles; 2 for the paper's bodies), its rate ``v = theta'`` and acceleration ``a = theta''``, and the
 reduced metric ``M_r(theta)`` (kinetic energy of body + fluid at zero impulse,
 ``T = 1/2 v^T M_r v``; see :mod:`gaitopt.physics.swimmer`):
 
@@ -37,11 +37,11 @@ def torques(M, dM, v, a) -> list:
     Parameters
     ----------
     M
-        Nested 2x2 list ``M[i][j]`` of the metric entries (scalars or arrays).
+        Nested n x n list ``M[i][j]`` of the metric entries (scalars or arrays), n joint angles.
     dM
         ``dM[k][i][j] = dM_ij / dtheta_k``.
     v, a
-        Rates and accelerations ``[v_1, v_2]``, ``[a_1, a_2]``.
+        Rates and accelerations ``[v_1, ..., v_n]``, ``[a_1, ..., a_n]``.
 
     Examples
     --------
@@ -49,11 +49,14 @@ def torques(M, dM, v, a) -> list:
     >>> torques(M, dM, [1.0, 1.0], [0.5, 3.0])
     [1.0, 3.0]
     """
+    n = len(v)
     out = []
-    for i in range(2):
-        tau = M[i][0] * a[0] + M[i][1] * a[1]
-        for j in range(2):
-            for k in range(2):
+    for i in range(n):
+        tau = M[i][0] * a[0]
+        for j in range(1, n):
+            tau = tau + M[i][j] * a[j]
+        for j in range(n):
+            for k in range(n):
                 gamma = 0.5 * (dM[k][i][j] + dM[j][i][k] - dM[i][j][k])
                 tau = tau + gamma * v[j] * v[k]
         out.append(tau)
@@ -63,7 +66,7 @@ def torques(M, dM, v, a) -> list:
 def integrand(objective: str, v, a=None, M=None, dM=None):
     """The running cost ``L`` of ``objective`` (``J = int L dt``) from scalar components.
 
-    ``v``, ``a``: ``[v_1, v_2]``, ``[a_1, a_2]``; ``M``: nested 2x2; ``dM[k]``: nested 2x2.
+    ``v``, ``a``: ``[v_1, ..., v_n]``, ``[a_1, ..., a_n]``; ``M``: nested n x n; ``dM[k]``: nested n x n.
 
     Examples
     --------
@@ -72,18 +75,27 @@ def integrand(objective: str, v, a=None, M=None, dM=None):
     >>> integrand("energy", [1.0, 2.0], M=[[1.0, 0.5], [0.5, 2.0]])
     11.0
     """
+    n = len(v)
     if objective == "path":
-        return v[0] * v[0] + v[1] * v[1]
-    if objective == "energy":
-        return M[0][0] * v[0] * v[0] + 2.0 * M[0][1] * v[0] * v[1] + M[1][1] * v[1] * v[1]
+        return _sum([v[i] * v[i] for i in range(n)])
+    if objective == "energy":  # sum_i M_ii v_i^2 + 2 sum_{i<j} M_ij v_i v_j
+        return _sum([(M[i][j] if i == j else 2.0 * M[i][j]) * v[i] * v[j] for i in range(n) for j in range(i, n)])
     if objective == "torque":
-        tau = torques(M, dM, v, a)
-        return tau[0] * tau[0] + tau[1] * tau[1]
+        return _sum([tau * tau for tau in torques(M, dM, v, a)])
     raise ValueError(f"unknown objective {objective!r}")
 
 
+def _sum(terms: list):
+    """``terms[0] + terms[1] + ...`` left to right (numpy arrays or CasADi scalars)."""
+    out = terms[0]
+    for term in terms[1:]:
+        out = out + term
+    return out
+
+
 def _nested(m: NDArray) -> list:
-    return [[m[..., 0, 0], m[..., 0, 1]], [m[..., 1, 0], m[..., 1, 1]]]
+    n = m.shape[-1]
+    return [[m[..., i, j] for j in range(n)] for i in range(n)]
 
 
 def gait_costs(
@@ -96,7 +108,7 @@ def gait_costs(
     t
         Sample times (increasing), shape (n,).
     theta, dtheta
-        Shapes and shape rates, shape (n, 2).
+        Shapes and shape rates, shape (n, k) for k joint angles.
     surrogate
         Anything with ``.metric(theta)`` and ``.metric_derivative(theta, wrt)``
         (a :class:`~gaitopt.surrogate.splines.Surrogate`).
@@ -123,6 +135,76 @@ def gait_costs(
     v = np.asarray(dtheta, dtype=float)
     a = np.gradient(v, t, axis=0, edge_order=2) if ddtheta is None else np.asarray(ddtheta, dtype=float)
     M = _nested(np.asarray(surrogate.metric(th)))
-    dM = [_nested(np.asarray(surrogate.metric_derivative(th, k))) for k in range(2)]
-    vv, aa = [v[:, 0], v[:, 1]], [a[:, 0], a[:, 1]]
+    n = th.shape[-1]
+    dM = [_nested(np.asarray(surrogate.metric_derivative(th, k))) for k in range(n)]
+    vv, aa = [v[:, i] for i in range(n)], [a[:, i] for i in range(n)]
     return {name: float(simpson(integrand(name, vv, aa, M, dM), x=t)) for name in ("path", "energy", "torque")}
+
+
+#: units of the costs: lengths in the body's length unit L (that of ``swimmer.semi_major``), time in
+#: the gait's unit (that of ``gait.period``), fluid density rho (mass per L^2: a planar fluid); the
+#: reduced metric M_r is a moment of inertia, rho L^4, and a torque is rho L^4 / time^2
+UNITS = {"path": "rad^2/time", "energy": "rho L^4 rad^2/time", "torque": "(rho L^4)^2 rad^2/time^3"}
+
+#: the normalised costs: period-independent and dimensionless, with the gait frequency w = 2 pi / T,
+#: the links' mass m (neutrally buoyant: rho times their area) and the straight body's length L_b
+NORMALISED = {
+    "path": "T J / (2 pi)^2 = mean |theta'|^2 / w^2 (rad^2; a circle of radius r in the shape plane gives r^2)",
+    "energy": "T J / ((2 pi)^2 m L_b^2) = mean kinetic energy / (1/2 m L_b^2 w^2)",
+    "torque": "T^3 J / ((2 pi)^4 m^2 L_b^4) = mean |tau|^2 / (m L_b^2 w^2)^2",
+}
+
+
+def body_scales(swimmer) -> tuple[float, float] | None:
+    """``(m, L_b)``: the links' total mass (``rho pi a b`` each) and the straight body's tip-to-tip length.
+
+    Examples
+    --------
+    >>> from gaitopt.physics.swimmer import Swimmer
+    >>> m, L = body_scales(Swimmer())
+    >>> round(m, 4), L
+    (376.9911, 128.0)
+    >>> from gaitopt.physics.chain import Chain
+    >>> round(body_scales(Chain.equal(4, semi_major=14.5, frame="link:1"))[1], 9)  # 8 a + 6 gaps of 2
+    128.0
+    """
+    try:  # the straight shape (every link along the frame's x axis, in any body frame)
+        links = swimmer.ellipses(np.zeros(getattr(swimmer, "n_shape", 2)))
+        mass = sum(float(swimmer.rho) * np.pi * e.a * e.b for e in links)
+        length = max(e.center[0] + e.a for e in links) - min(e.center[0] - e.a for e in links)
+    except (AttributeError, TypeError, ValueError):
+        return None
+    return mass, float(length)
+
+
+def normalised_cost(name: str, value: float, period: float, swimmer) -> float | None:
+    """The period-independent, dimensionless form of a cost (:data:`NORMALISED`); None without body scales.
+
+    Examples
+    --------
+    >>> from gaitopt.physics.swimmer import Swimmer
+    >>> round(normalised_cost("path", 2 * np.pi, 2 * np.pi, Swimmer()), 12)  # unit circle at one cycle per 2 pi
+    1.0
+    """
+    w2 = (2.0 * np.pi / period) ** 2
+    if name == "path":
+        return float(value / (period * w2))
+    scales = body_scales(swimmer)
+    if scales is None:
+        return None
+    ref = scales[0] * scales[1] ** 2 * w2  # m L_b^2 w^2: an energy (and a torque)
+    return float(value / (period * ref)) if name == "energy" else float(value / (period * ref * ref))
+
+
+def cost_report(costs: dict[str, float], period: float, swimmer) -> dict[str, dict]:
+    """Each cost with its unit and its normalised form (:data:`UNITS`, :data:`NORMALISED`).
+
+    Examples
+    --------
+    >>> from gaitopt.physics.swimmer import Swimmer
+    >>> r = cost_report({"path": 2 * np.pi}, 2 * np.pi, Swimmer())["path"]
+    >>> r["unit"], round(r["normalised"], 9)
+    ('rad^2/time', 1.0)
+    """
+    return {name: {"value": float(v), "unit": UNITS[name], "normalised": normalised_cost(name, v, period, swimmer),
+                   "normalised_as": NORMALISED[name]} for name, v in costs.items()}

@@ -23,41 +23,101 @@ import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import numpy as np
+from numpy.typing import NDArray
+
 from gaitopt.errors import config_error
-from gaitopt.io.toml import SectionReader, read_toml
+from gaitopt.io.toml import SectionReader, parse_number, read_toml
+from gaitopt.optimal.efficiency import EfficiencySettings, parse_efficiency
 from gaitopt.optimal.ipopt import check_ipopt_options
+from gaitopt.physics.chain import Chain, Link
+from gaitopt.physics.linkage import LINKS as CHAIN_LINKS
 from gaitopt.physics.swimmer import HYDRODYNAMICS, Swimmer, SwimmerParameterError
 
-OBJECTIVES = ("path", "energy", "torque")
+OBJECTIVES = ("path", "energy", "torque", "efficiency")
 SCHEMES = ("legendre", "radau")
+#: the optimiser's models ([solver] model) and polishes ([solver] polish)
+MODELS = ("surrogate", "bem")
+POLISH = ("none", "bem")
+#: the objectives the direct BEM model (and its polish) solves (torque would need the metric's second derivatives)
+BEM_OBJECTIVES = ("path", "energy")
 #: default shape box |theta_i| <= THETA_MAX (radians), inside the shipped tables' |theta| <= 2.9
 THETA_MAX = 2.6
 
 
-def swimmer_from_section(reader: SectionReader) -> Swimmer:
-    """The :class:`~gaitopt.Swimmer` described by a ``[swimmer]`` section (defaults: the paper's body).
+def swimmer_from_section(reader: SectionReader) -> Swimmer | Chain:
+    """The body described by a ``[swimmer]`` section (defaults: the paper's body).
 
-    Keys: ``links`` (2 or 3), ``semi_major`` (a), ``aspect_ratio`` (a/b), ``hinge_gap``,
-    ``hydrodynamics`` ("coupled" or "decoupled"), ``clearance`` (smallest allowed gap between
-    links, default 0.5 b).  Calls ``reader.done()``.
+    Keys: ``links`` (2 to 6; 2 is the paper's two-link body with its virtual middle link),
+    ``semi_major`` (a), ``aspect_ratio`` (a/b), ``hinge_gap`` (each a number for all links, or a
+    list: one per link, ``hinge_gap`` one per hinge), ``virtual`` (a list of booleans, one per
+    link), ``frame`` (``"link:K"``, ``"centroid"`` or ``"min-perturbation"``), ``hydrodynamics``
+    ("coupled" or "decoupled"), ``clearance`` (smallest allowed gap between any two links,
+    default 0.5 b).  The paper's bodies (2 or 3 links, numbers only, the default frame) give a
+    :class:`~gaitopt.Swimmer`; other bodies a :class:`~gaitopt.physics.chain.Chain`
+    (docs/problem-files.md).  Calls ``reader.done()``.
 
     Examples
     --------
     >>> sw = swimmer_from_section(SectionReader({"links": 2}, "p.toml", "swimmer"))
     >>> sw.links, sw.hydrodynamics
     (2, 'coupled')
+    >>> ch = swimmer_from_section(SectionReader({"links": 4, "semi_major": [20, 20, 15, 10]}, "p.toml", "swimmer"))
+    >>> ch.n_shape, ch.frame
+    (3, 'centroid')
     """
-    links = reader.integer("links", 3, 2, 3)
-    a = reader.number("semi_major", 20.0, lo=0.0, lo_open=True)
-    ratio = reader.number("aspect_ratio", 10.0, lo=1.0)
-    gap = reader.number("hinge_gap", 2.0, lo=0.0)
+    links = reader.integer("links", 3, *CHAIN_LINKS)
+    sizes = {name: _per_link(reader, name, default, links - (name == "hinge_gap"), lo)
+             for name, default, lo in (("semi_major", 20.0, 0.0), ("aspect_ratio", 10.0, 1.0), ("hinge_gap", 2.0, 0.0))}
+    virtual = reader.raw("virtual", None)
+    if virtual is not None and not (isinstance(virtual, list) and len(virtual) == links
+                                    and all(isinstance(v, bool) for v in virtual)):
+        raise reader.error("virtual", virtual, f"a list of {links} booleans (one per link) is allowed")
+    frame = reader.string("frame", None, allowed='"link:K" (K = 1..links), "centroid" or "min-perturbation" is allowed')
+    box = reader.number("frame_box", None, lo=0.1, hi=math.pi)
     hyd = reader.choice("hydrodynamics", "coupled", HYDRODYNAMICS)
     clearance = reader.number("clearance", None, lo=0.0)
     reader.done()
+    paper = links in (2, 3) and all(np.ndim(v) == 0 for v in sizes.values()) and not any(virtual or [])
     try:
-        return Swimmer(links=links, semi_major=a, aspect_ratio=ratio, hinge_gap=gap, hydrodynamics=hyd, clearance=clearance)
+        if paper and frame in (None, "link:2") and box is None:
+            return Swimmer(links=links, hydrodynamics=hyd, clearance=clearance, **sizes)
+        if links == 2:
+            raise SwimmerParameterError("links", links, "2 means the paper's two-link body (numbers only, its default "
+                                        "frame); write links = 3 and virtual = [false, true, false] for other two-link bodies")
+        a, r, g = (np.broadcast_to(np.asarray(sizes[k], dtype=float), (n,)) for k, n in
+                   (("semi_major", links), ("aspect_ratio", links), ("hinge_gap", links - 1)))
+        body = [Link(float(a[k]), float(a[k] / r[k]), float(g[k]) if k < links - 1 else 0.0, bool(virtual and virtual[k]))
+                for k in range(links)]
+        return Chain(links=tuple(body), hydrodynamics=hyd, clearance=clearance, frame=frame,
+                     **({} if box is None else {"frame_box": box}))
     except SwimmerParameterError as err:
-        raise reader.error(err.name, err.value, err.allowed) from None
+        name = err.name.replace("semi_minor", "aspect_ratio")
+        if np.ndim(sizes.get(name.split("[")[0], [])) == 0:
+            name = name.split("[")[0]  # the key was one number for all links
+        if name.startswith("aspect_ratio"):  # the chain checks semi_minor = semi_major / aspect_ratio
+            r = sizes["aspect_ratio"]
+            value, allowed = (r if np.ndim(r) == 0 else r[int(name[13:-1]) - 1]), "a finite number in [1, 100] is allowed"
+        else:
+            value, allowed = err.value, err.allowed
+        raise reader.error(name, value, allowed) from None
+
+
+def _per_link(reader: SectionReader, name: str, default: float, n: int, lo: float):
+    """Key ``name``: a number (every link) or a list of ``n`` numbers, each above ``lo`` (``> 0`` for ``lo = 0``
+    on sizes); the list's bad item is named ``name[k]`` (1-based)."""
+    if not isinstance(reader.table.get(name), list):
+        return reader.number(name, default, lo=lo, lo_open=name == "semi_major")
+    values = reader.raw(name)
+    if len(values) != n:
+        raise reader.error(name, values, f"a number or a list of {n} numbers (one per {'hinge' if name == 'hinge_gap' else 'link'}) is allowed")
+    out = []
+    for k, v in enumerate(values, start=1):
+        x = parse_number(v)
+        if x is None or not math.isfinite(x) or x < lo or (x == lo and name == "semi_major"):
+            raise reader.error(f"{name}[{k}]", v, f"a finite number {'>' if name == 'semi_major' else '>='} {lo:g} is allowed")
+        out.append(x)
+    return out
 
 
 def parse_swimmer(table: dict, file: str, section: str = "swimmer") -> Swimmer:
@@ -84,7 +144,8 @@ class GaitSettings:
     scheme: str = "legendre"
     """Collocation points: ``"legendre"`` (Gauss) or ``"radau"``."""
     theta_max: float = THETA_MAX
-    """Shape box ``|theta_1|, |theta_2| <= theta_max`` (radians); must lie inside the table."""
+    """Shape box ``|theta_k| <= theta_max`` (radians); must lie inside the table.  The problem file
+    may give one bound per joint (a list): then this is their largest and :attr:`joint_max` holds them."""
     closed: bool = True
     """``true``: a closed loop ``theta(T) = theta(0)`` (a periodic gait, target per cycle);
     ``false``: an open segment (a trajectory piece, target at time ``T``)."""
@@ -94,6 +155,8 @@ class GaitSettings:
     """Optional shape at ``t = T`` (open segments only)."""
     rate_max: float | None = None
     """Optional joint-rate bound ``|theta_i'| <= rate_max`` (rad per unit time)."""
+    joint_max: tuple[float, ...] | None = None
+    """Per-joint bounds ``|theta_k| <= joint_max[k]`` (``gait.theta_max`` given as a list), or None."""
     clearance_safety: float = 0.01
     """The NLP imposes ``d_pq >= clearance (1 + clearance_safety)`` at its points, so that the
     exact gap between them (and the distance spline's error) stays above the clearance."""
@@ -164,6 +227,13 @@ class SolverSettings:
     ipopt: dict[str, str | int | float] = field(default_factory=dict)
     """Any further IPOPT options (table ``[solver.ipopt]``), passed through as given and applied
     last, e.g. ``mu_strategy = "monotone"``; an option IPOPT rejects is an error naming its key."""
+    model: str | None = None
+    """The optimiser's model: ``"surrogate"`` (spline tables) or ``"bem"`` (the direct BEM in the
+    loop, :mod:`gaitopt.optimal.bem_nlp`); default (None): the surrogate for bodies with two shape
+    angles (a table is shipped or built), the BEM otherwise (:attr:`Problem.model`)."""
+    polish: str = "none"
+    """``"bem"``: after a surrogate solve, re-solve with the direct BEM from its optimum (removes
+    the surrogate error); ``"none"``: keep the surrogate optimum."""
 
 
 @dataclass(frozen=True)
@@ -194,7 +264,7 @@ class Problem:
     """
 
     name: str
-    """Name of the problem (default: the file's stem); names the output folder ``results/<name>``."""
+    """Name of the problem (default: the file's stem); names the default output folder ``gaitopt-out/<name>``."""
     swimmer: Swimmer
     """The body (section ``[swimmer]``; default the paper's three-link body)."""
     gait: GaitSettings = field(default_factory=GaitSettings)
@@ -211,6 +281,14 @@ class Problem:
     """Free text."""
     source: str = "<dict>"
     """Where the problem came from (the file), for error messages."""
+    efficiency: EfficiencySettings | None = None
+    """With ``objective = "efficiency"``: the direction and effort (section ``[efficiency]``,
+    :mod:`gaitopt.optimal.efficiency`); the target is then the other two components at 0."""
+
+    @property
+    def effort(self) -> str:
+        """The cost integrated along the gait: the objective, or the efficiency's effort."""
+        return self.efficiency.effort if self.objective == "efficiency" and self.efficiency else self.objective
 
     @classmethod
     def from_dict(cls, d: dict, source: str = "<dict>") -> Problem:
@@ -221,13 +299,42 @@ class Problem:
         description = top.string("description", "")
         objective = top.choice("objective", "path", OBJECTIVES)
         swimmer = swimmer_from_section(top.section("swimmer"))
-        gait = _gait(top.section("gait"))
-        target = _target(top.section("target", required=True))
+        gait = _gait(top.section("gait"), getattr(swimmer, "n_shape", 2))
+        efficiency = parse_efficiency(top.section("efficiency")) if objective == "efficiency" else None
+        if efficiency is not None and top.has("target"):
+            raise top.error("target", top.raw("target"), "not allowed with objective = 'efficiency' (the target is "
+                            "the efficiency.direction maximised, the other components 0)")
+        if efficiency is None and top.has("efficiency"):
+            raise top.error("efficiency", top.raw("efficiency"), "only allowed with objective = 'efficiency'")
+        target = Target(**efficiency.target_components()) if efficiency else _target(top.section("target", required=True))
         solver = _solver(top.section("solver"))
+        if not isinstance(swimmer, Swimmer) and (solver.model == "surrogate" or solver.polish == "bem"):
+            key = "model" if solver.model == "surrogate" else "polish"
+            allowed = 'solver.model = "bem" is allowed' if key == "model" else '"none" is allowed (the model is already the BEM)'
+            raise top.error(f"solver.{key}", getattr(solver, key), "tables (the surrogate) exist for the paper's bodies "
+                            f"(links 2 or 3, one size, the default frame) only; {allowed}")
+        model = solver.model or ("surrogate" if isinstance(swimmer, Swimmer) else "bem")
+        if (model == "bem" or solver.polish == "bem") and objective not in BEM_OBJECTIVES:
+            key = "solver.model" if model == "bem" else "solver.polish"
+            raise top.error(key, solver.polish if key == "solver.polish" else model,
+                            f"the direct BEM model solves objective = {' or '.join(map(repr, BEM_OBJECTIVES))} only "
+                            f"(this problem's objective is {objective!r})")
+        if model == "bem" and not float(swimmer.clearance) > 0.0:
+            raise top.error("swimmer.clearance", swimmer.clearance, "a clearance > 0 is allowed with the direct BEM model "
+                            "(its finite-difference steps must keep the links apart)")
+        if getattr(swimmer, "frame", None) == "min-perturbation" and swimmer.frame_box < gait.theta_max:
+            raise top.error("swimmer.frame_box", swimmer.frame_box, f"at least gait.theta_max = {gait.theta_max:g} is "
+                            "allowed (the min-perturbation frame is defined inside its box only)")
         verify = _verify(top.section("verify"))
         top.done()
         _check_clearance(swimmer, gait, source)
-        return cls(name, swimmer, gait, target, objective, solver, verify, description, source)
+        return cls(name, swimmer, gait, target, objective, solver, verify, description, source, efficiency)
+
+    @property
+    def model(self) -> str:
+        """The optimiser's model: ``solver.model``, by default ``"surrogate"`` for the paper's bodies (they have
+        tables), else ``"bem"``."""
+        return self.solver.model or ("surrogate" if isinstance(self.swimmer, Swimmer) else "bem")
 
     @property
     def nlp_clearance(self) -> float:
@@ -242,28 +349,89 @@ class Problem:
             "description": self.description,
             "source": self.source,
             "objective": self.objective,
-            "swimmer": {  # in problem-file keys ([swimmer]), not Swimmer.as_dict()
-                "links": sw.links,
-                "semi_major": sw.semi_major,
-                "aspect_ratio": sw.aspect_ratio,
-                "hinge_gap": sw.hinge_gap,
-                "hydrodynamics": sw.hydrodynamics,
-                "clearance": sw.clearance,
-            },
-            "gait": asdict(self.gait),
+            "swimmer": swimmer_section(sw),
+            "gait": gait_section(self.gait),
             "target": self.target.as_dict(),
             "solver": _solver_dict(self.solver),
             "verify": asdict(self.verify),
+            **({"efficiency": asdict(self.efficiency)} if self.efficiency else {}),
         }
 
 
-def _gait(r: SectionReader) -> GaitSettings:
+def swimmer_section(sw: Swimmer | Chain) -> dict:
+    """A body as a ``[swimmer]`` section (problem-file keys), which :func:`swimmer_from_section` reads back.
+
+    A :class:`~gaitopt.physics.chain.Chain` gives per-link lists (from its ``as_dict()``) with
+    ``virtual``, ``frame`` and ``frame_box``.
+
+    Examples
+    --------
+    >>> ch = Chain.equal(4, hydrodynamics="decoupled", frame="centroid", frame_box=2.0)
+    >>> swimmer_from_section(SectionReader(swimmer_section(ch), "p.toml", "swimmer")) == ch
+    True
+    """
+    if not isinstance(sw, Chain):
+        return {"links": sw.links, "semi_major": sw.semi_major, "aspect_ratio": sw.aspect_ratio,
+                "hinge_gap": sw.hinge_gap, "hydrodynamics": sw.hydrodynamics, "clearance": sw.clearance}
+    d = sw.as_dict()
+    return {"links": len(d["links"]), "semi_major": [lk["semi_major"] for lk in d["links"]],
+            "aspect_ratio": [lk["semi_major"] / lk["semi_minor"] for lk in d["links"]],
+            "hinge_gap": [lk["hinge_gap"] for lk in d["links"][:-1]], "virtual": [lk["virtual"] for lk in d["links"]],
+            "frame": d["frame"], "frame_box": d["frame_box"], "hydrodynamics": d["hydrodynamics"],
+            "clearance": d["clearance"]}
+
+
+def gait_section(g: GaitSettings) -> dict:
+    """The ``[gait]`` settings as a problem file writes them (per-joint bounds as the list ``theta_max``).
+
+    Examples
+    --------
+    >>> gait_section(GaitSettings(theta_max=2.0, joint_max=(2.0, 1.5)))["theta_max"]
+    [2.0, 1.5]
+    """
+    d = asdict(g)
+    per_joint = d.pop("joint_max")
+    if per_joint is not None:
+        d["theta_max"] = list(per_joint)
+    return d
+
+
+def _theta_max(r: SectionReader, n: int) -> tuple[float, tuple[float, ...] | None]:
+    """``gait.theta_max``: one bound for every joint, or a list of ``n`` (one per joint); ``(box, per-joint or None)``."""
+    if not isinstance(r.table.get("theta_max"), list):
+        return r.number("theta_max", THETA_MAX, lo=0.0, hi=math.pi, lo_open=True, hi_open=True), None
+    values = r.raw("theta_max")
+    if len(values) != n:
+        raise r.error("theta_max", values, f"a number or a list of {n} numbers (one per joint) is allowed")
+    out = []
+    for k, v in enumerate(values, start=1):
+        x = parse_number(v)
+        if x is None or not 0.0 < x < math.pi:
+            raise r.error(f"theta_max[{k}]", v, "a number in (0, pi) is allowed")
+        out.append(x)
+    return max(out), tuple(out)
+
+
+def joint_bounds(g: GaitSettings, n: int) -> NDArray:
+    """The bound of each of the ``n`` joints: ``g.joint_max`` or ``g.theta_max`` for every joint.
+
+    Examples
+    --------
+    >>> joint_bounds(GaitSettings(theta_max=2.0), 3).tolist()
+    [2.0, 2.0, 2.0]
+    """
+    return np.array(g.joint_max if g.joint_max is not None else [g.theta_max] * n, dtype=float)
+
+
+def _gait(r: SectionReader, n: int = 2) -> GaitSettings:
+    box, per_joint = _theta_max(r, n)
     g = GaitSettings(
         period=r.number("period", GaitSettings.period, lo=0.0, lo_open=True),
         intervals=r.integer("intervals", GaitSettings.intervals, 4, 2000),
         degree=r.integer("degree", GaitSettings.degree, 3, 9),
         scheme=r.choice("scheme", GaitSettings.scheme, SCHEMES),
-        theta_max=r.number("theta_max", THETA_MAX, lo=0.0, hi=math.pi, lo_open=True, hi_open=True),
+        theta_max=box,
+        joint_max=per_joint,
         closed=r.boolean("closed", True),
         start=r.pair("start", -math.pi, math.pi),
         end=r.pair("end", -math.pi, math.pi),
@@ -312,8 +480,13 @@ def _solver(r: SectionReader) -> SolverSettings:
         print_level=r.integer("print_level", SolverSettings.print_level, 0, 12),
         verbose=r.boolean("verbose", False),
         ipopt=r.section("ipopt").scalars(),
+        model=r.choice("model", None, MODELS),
+        polish=r.choice("polish", "none", POLISH),
     )
     r.done()
+    if s.model == "bem" and s.polish == "bem":
+        raise r.error("polish", s.polish, '"none" is allowed with solver.model = "bem" (the polish re-solves a surrogate '
+                      "optimum with the BEM)")
     check_ipopt_options(s.ipopt, r.file, r.key("ipopt"))
     return s
 

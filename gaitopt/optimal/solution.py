@@ -23,7 +23,10 @@ import numpy as np
 from gaitopt.io.atomic import output_set, write_text, write_with
 from gaitopt.io.gaitfile import Gait, write_gait
 from gaitopt.io.progress import Progress
-from gaitopt.optimal.objectives import gait_costs
+from gaitopt.io.sysplotter import write_sysplotter
+from gaitopt.optimal.efficiency import efficiency
+from gaitopt.optimal.export import exported_gait
+from gaitopt.optimal.objectives import cost_report, gait_costs
 from gaitopt.optimal.problem import Problem, Target
 from gaitopt.optimal.trajectory import Trajectory
 from gaitopt.physics.bem import OverlapError
@@ -62,6 +65,9 @@ class Solution:
         Final pose (x, y, beta) re-simulated with the direct BEM connection (after :meth:`verify`).
     min_clearance : float or None
         Smallest exact gap between two links on the fine grid (after :meth:`verify`).
+    active : dict or None
+        The active bounds (shape box, rate bound, clearance: where) and the optimal objective's
+        sensitivities to them (:func:`gaitopt.optimal.sensitivity.active_constraints`).
 
     Examples
     --------
@@ -89,6 +95,7 @@ class Solution:
         *,
         success: bool,
         explanation: str,
+        active: dict | None = None,
     ) -> None:
         self.problem = problem
         self.surrogate = surrogate
@@ -98,6 +105,8 @@ class Solution:
         self.status = status
         self.success = bool(success)
         self.explanation = explanation
+        #: active bounds and the optimal cost's sensitivities (:func:`gaitopt.optimal.sensitivity.active_constraints`)
+        self.active = active
         self.iterations = int(iterations)
         self.constraint_violation = float(constraint_violation)
         self.timings = dict(timings)
@@ -212,7 +221,7 @@ class Solution:
         self.achieved_bem = poses[-1].copy()
         self.errors = self.target_errors(self.achieved_bem)
         self.passed = bool(self.success and self.errors["target_met"] and self.clearance_ok)
-        self.verified_with = {"links": sw.links, "hydrodynamics": sw.hydrodynamics, "clearance": sw.clearance,
+        self.verified_with = {"links": sw.links if isinstance(sw.links, int) else sw.as_dict()["links"], "hydrodynamics": sw.hydrodynamics, "clearance": sw.clearance,
                               "bem_tol": bem.tol, "integrator": settings}
         self.timings["verify_s"] = time.perf_counter() - t0
         return self
@@ -222,7 +231,10 @@ class Solution:
         """Everything gait.json records besides the samples (JSON-serialisable)."""
         d = {
             "problem": self.problem.as_dict(),
-            "objective": {"name": self.problem.objective, "value": self.objective, "all_costs": self.costs},
+            "objective": {"name": self.problem.objective, "value": self.objective, "all_costs": self.costs,
+                          "costs": cost_report(self.costs, self.problem.gait.period, self.problem.swimmer),
+                          **({"efficiency": self.efficiency_report()} if self.problem.efficiency else {})},
+            "active_constraints": self.active,
             "target": self.target.as_dict(),
             "achieved": {
                 "nlp": self.achieved_nlp.tolist(),
@@ -268,6 +280,15 @@ class Solution:
         }
         return d
 
+    def efficiency_report(self) -> dict:
+        """For ``objective = "efficiency"``: ``eta`` on the fine grid (:func:`gaitopt.optimal.efficiency.efficiency`,
+        the surrogate's displacement and cost), its unit, direction, effort and exponent ``k``."""
+        e = self.problem.efficiency
+        z = float(self.achieved_surrogate[e.component])
+        eta = efficiency(z, self.costs[e.effort], self.problem.gait.period, e.k)
+        return {"value": float(eta), "unit": e.unit(), "direction": e.direction, "effort": e.effort, "k": e.k,
+                "displacement": z, "nlp_value": -self.objective}
+
     def failed_reason(self) -> str | None:
         """Why the verified gait failed, in one line (None when it passed or is not verified yet).
 
@@ -291,6 +312,10 @@ class Solution:
     def summary(self) -> str:
         """A few lines for the terminal."""
         lines = [f"{self.problem.name}: {self.problem.objective} J = {self.objective:.8g} ({self.status}, {self.iterations} it)"]
+        if self.problem.efficiency:
+            e = self.efficiency_report()
+            lines.append(f"  efficiency: eta = {e['value']:.6g} {e['unit']} ({e['direction']} per ({e['effort']} effort)^(1/{e['k']}), "
+                         f"{e['displacement']:.6g} per cycle; J = -eta)")
         names = ("x", "y", "beta")
         fmt = ", ".join
         lines.append("  target:     " + fmt(f"{k} = {v:.6g}" for k, v in self.target.as_dict().items()))
@@ -302,6 +327,11 @@ class Solution:
                 f"  clearance:  min gap {self.min_clearance:.4g} (required {self.problem.swimmer.clearance:.4g}); "
                 + ("PASSED" if self.passed else "FAILED")
             )
+        report = cost_report(self.costs, self.problem.gait.period, self.problem.swimmer)
+        lines.append("  costs:      " + "; ".join(
+            f"{k} {c['value']:.5g} {c['unit']}" + ("" if c["normalised"] is None else f" (normalised {c['normalised']:.4g})")
+            for k, c in report.items()))
+        lines.append("  active:     " + describe_active(self.active))
         return "\n".join(lines)
 
     def figure(self):
@@ -316,16 +346,20 @@ class Solution:
         return gait_figure(shown, self.problem.swimmer, self.surrogate, title=title, component=comp,
                            theta_max=self.problem.gait.theta_max)
 
-    def export(self, out_dir) -> dict[str, Path]:
+    def export(self, out_dir, sysplotter: bool = False) -> dict[str, Path]:
         """Write gait.csv/json/npz/mat, gait.png and ipopt.log into ``out_dir`` as one output set.
+
+        With ``sysplotter``, also gait_sysplotter.mat, the shape change as sysplotter's optimiser
+        saves it (:func:`gaitopt.io.sysplotter.write_sysplotter`; two shape variables only).
 
         Everything is computed before the first file is written, and the files are staged and
         swapped in together (:func:`gaitopt.io.atomic.output_set`): a failure or a kill leaves
         the previous complete set, never a mix.  Returns the final paths by kind.
         """
-        info = self.info()
+        g = self.gait  # written with the BEM poses first and the link poses (gaitopt.optimal.export)
+        gait, meta = exported_gait(self.problem.swimmer, g.t, g.theta, g.dtheta, bem=self.bem_poses, surrogate=g.poses)
+        info = {**meta, **self.info()}
         png = figure_png(self.figure())
-        gait = self.gait
         out = Path(out_dir)
         with output_set(out) as stage:
             paths = write_gait(stage, gait, info)
@@ -333,7 +367,36 @@ class Solution:
             write_with(paths["png"], lambda tmp: tmp.write_bytes(png))
             paths["log"] = stage / "ipopt.log"
             write_text(paths["log"], self.log)
+            if sysplotter:
+                paths["sysplotter"] = write_sysplotter(stage / "gait_sysplotter.mat", gait.t, gait.theta)
         return {kind: out / p.name for kind, p in paths.items()}
+
+
+def describe_active(active: dict | None) -> str:
+    """One line of the active constraints and their sensitivities for the summary.
+
+    Examples
+    --------
+    >>> describe_active({"theta_max": {"value": 1.0, "active": False, "where": [], "d_objective": 0.0},
+    ...           "rate_max": None, "clearance": {"value": 1.0, "active": False, "where": [], "d_objective": 0.0}})
+    'none (the optimum is inside the shape box, clearance and rate bounds)'
+    """
+    if not active:
+        return "not computed"
+    parts = []
+    for key in ("theta_max", "rate_max", "clearance"):
+        c = active.get(key)
+        if not c or not c["active"]:
+            continue
+        where = "; ".join(f"{g['where']} at {g['points']} pt, t = {g['t_min']:.3g}..{g['t_max']:.3g}" for g in c["where"][:3])
+        more = f"; +{len(c['where']) - 3} more" if len(c["where"]) > 3 else ""
+        if "d_objective_per_joint" in c:  # gait.theta_max as a list: one bound and one sensitivity per joint
+            value = "[" + ", ".join(f"{v:.4g}" for v in c["value"]) + "]"
+            sens = "[" + ", ".join(f"{v:.4g}" for v in c["d_objective_per_joint"]) + "]"
+        else:
+            value, sens = f"{c['value']:.4g}", f"{c['d_objective']:.4g}"
+        parts.append(f"{key} = {value} ({where}{more}), dJ/d{key} = {sens}")
+    return " | ".join(parts) if parts else "none (the optimum is inside the shape box, clearance and rate bounds)"
 
 
 class _Unchecked:

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
 from gaitopt.physics.geometry import Ellipse
@@ -63,6 +63,31 @@ def isolated_added_mass(e: Ellipse, rho: float = 1.0) -> NDArray:
     return rho * np.pi * np.diag([b * b, a * a, (a * a - b * b) ** 2 / 8.0])
 
 
+def exterior_zeta(zl: NDArray, a: float, b: float) -> NDArray:
+    """The exterior inverse Joukowski map of the ellipse ``a >= b`` (own frame): ``|zeta| > 1`` outside.
+
+    ``zeta = (z + sqrt(z^2 - c^2)) / (a + b)``, ``c^2 = a^2 - b^2``, with the root's sign chosen so
+    that ``|zeta| >= 1`` (the exterior branch).  The product ``sqrt(z - c) sqrt(z + c)`` alone takes
+    the wrong branch on the negative real axis when ``Im z = -0.0`` (``-0 - 0 = -0`` but
+    ``-0 + 0 = +0``, so the two roots see opposite sides of their cuts), e.g. for a point straight
+    behind a link turned by pi.
+
+    Examples
+    --------
+    >>> z = np.array([complex(-18.5, -0.0), complex(-18.5, 0.0)])
+    >>> np.round(np.abs(exterior_zeta(z, 14.5, 1.45)), 12).tolist()
+    [1.885909929915, 1.885909929915]
+    """
+    return (zl + exterior_root(zl, float(np.sqrt(max(a * a - b * b, 0.0))))) / (a + b)
+
+
+def exterior_root(zl: NDArray, c: float) -> NDArray:
+    """``sqrt(z^2 - c^2)`` on the branch of :func:`exterior_zeta` (``|z + root| >= |z - root|``); then
+    ``d zeta / dz = zeta / root``."""
+    root = np.sqrt(zl - c) * np.sqrt(zl + c)
+    return np.where(np.abs(zl + root) >= np.abs(zl - root), root, -root)
+
+
 @dataclass(frozen=True)
 class _Body:
     """Ellipse normalised to a >= b (a 90-degree turn of the frame otherwise)."""
@@ -88,9 +113,7 @@ class _Body:
 
     def zeta(self, z: NDArray) -> NDArray:
         """Exterior inverse Joukowski map: |zeta| > 1 outside the ellipse."""
-        zl = (z - self.zc) / self.rot
-        c = self.c
-        return (zl + np.sqrt(zl - c) * np.sqrt(zl + c)) / (self.a + self.b)
+        return exterior_zeta((z - self.zc) / self.rot, self.a, self.b)
 
 
 @lru_cache(maxsize=256)
@@ -146,14 +169,13 @@ def _terms(a: NDArray, b: NDArray, zc: NDArray, rot: NDArray, tol: float, sample
     for k in range(K):
         others = [j for j in range(K) if j != k]
         zl = (pts[:, others].reshape(m, -1) - zc[:, k, None]) / rot[:, k, None]
-        c = float(np.sqrt(max(a[k] * a[k] - b[k] * b[k], 0.0)))
-        za = np.abs((zl + np.sqrt(zl - c) * np.sqrt(zl + c)) / (a[k] + b[k]))  # as _Body.zeta
+        za = np.abs(exterior_zeta(zl, a[k], b[k]))  # as _Body.zeta
         rho = np.min(za, axis=1)
         bad = np.flatnonzero(rho <= 1.0 + 1e-12)
         if bad.size:
             j = others[int(np.argmin(za[bad[0]])) // samples]
             err = OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
-            err.index = int(bad[0])
+            err.index, err.bodies = int(bad[0]), (min(j, k), max(j, k))
             raise err
         # The true singularities of the other bodies' fields lie inside them, beyond the
         # sampled boundary, and the added mass (an energy) converges faster than the field:
@@ -166,9 +188,9 @@ def _terms(a: NDArray, b: NDArray, zc: NDArray, rot: NDArray, tol: float, sample
     return out
 
 
-def added_masses(a: float, b: float, centers: NDArray, angles: NDArray, rho: float = 1.0,
+def added_masses(a: float | ArrayLike, b: float | ArrayLike, centers: NDArray, angles: NDArray, rho: float = 1.0,
                  tol: float = DEFAULT_TOL) -> NDArray:
-    """:func:`added_mass` (terms by :func:`auto_terms`) of ``m`` configurations of ``K`` equal ellipses.
+    """:func:`added_mass` (terms by :func:`auto_terms`) of ``m`` configurations of ``K`` ellipses.
 
     The term counts of all configurations are found at once (vectorised), then each system is
     solved; the result equals ``added_mass`` of each configuration's ellipses.
@@ -176,7 +198,7 @@ def added_masses(a: float, b: float, centers: NDArray, angles: NDArray, rho: flo
     Parameters
     ----------
     a, b
-        Semi-axes of every ellipse.
+        Semi-axes: one number for every ellipse, or one per ellipse (K,).
     centers, angles
         Centroids (complex) and axis angles, shape (m, K).
     rho, tol
@@ -192,17 +214,21 @@ def added_masses(a: float, b: float, centers: NDArray, angles: NDArray, rho: flo
     >>> M = added_masses(2.0, 1.0, np.array([[0.0, 10.0]]), np.zeros((1, 2)))
     >>> M.shape
     (1, 6, 6)
+    >>> added_masses([2.0, 1.0], [1.0, 2.0], np.array([[0.0, 10.0]]), np.zeros((1, 2))).shape
+    (1, 6, 6)
     """
     centers = np.asarray(centers, dtype=complex)
     angles = np.asarray(angles, dtype=float)
     m, K = centers.shape
+    a, b = (np.broadcast_to(np.asarray(v, dtype=float), (K,)) for v in (a, b))
     turned = a < b  # as _Body.from_ellipse
-    aa, bb = (b, a) if turned else (a, b)
-    rot = np.exp(1j * (angles + np.pi / 2)) if turned else np.exp(1j * angles)
-    nk = _terms(np.full(K, float(aa)), np.full(K, float(bb)), centers, rot, tol) if K > 1 else np.full((m, 1), MIN_TERMS)
+    aa, bb = np.where(turned, b, a), np.where(turned, a, b)
+    rot = np.exp(1j * (angles + np.where(turned, np.pi / 2, 0.0)))
+    nk = _terms(aa, bb, centers, rot, tol) if K > 1 else np.full((m, 1), MIN_TERMS)
     out = np.empty((m, 3 * K, 3 * K))
     for i in range(m):
-        bodies = [_Body(float(aa), float(bb), complex(centers[i, k]), complex(rot[i, k]), bool(turned)) for k in range(K)]
+        bodies = [_Body(float(aa[k]), float(bb[k]), complex(centers[i, k]), complex(rot[i, k]), bool(turned[k]))
+                  for k in range(K)]
         try:
             out[i] = _added_mass(bodies, nk[i].tolist(), rho, True, None)
         except OverlapError as err:
@@ -327,13 +353,14 @@ class _System:
                 continue
             z = np.concatenate([self.nodes[l] for l in others])
             zl = (z - bk.zc) / bk.rot
-            c = bk.c
-            root = np.sqrt(zl - c) * np.sqrt(zl + c)
+            root = exterior_root(zl, bk.c)
             zeta = (zl + root) / (bk.a + bk.b)
             if np.min(np.abs(zeta)) <= 1.0:
                 ends = np.cumsum([off[l + 1] - off[l] for l in others])
                 j = others[int(np.searchsorted(ends, int(np.argmin(np.abs(zeta))), side="right"))]
-                raise OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
+                err = OverlapError(f"bodies {min(j, k)} and {max(j, k)} overlap or touch")
+                err.bodies = (min(j, k), max(j, k))
+                raise err
             n = nk[k]
             pw = np.cumprod(np.broadcast_to((1.0 / zeta)[:, None], (zeta.size, n)), axis=1)
             c0 = off[k]

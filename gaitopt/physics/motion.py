@@ -22,7 +22,7 @@ class ShapePath:
 
     Build one from samples with :meth:`from_samples` (cubic spline, periodic when the first
     and last shapes coincide) or from two callables.  ``vectorized`` says the callables map
-    times (m,) to shapes (m, 2) (otherwise they are called once per time); ``breaks`` are times
+    times (m,) to shapes (m, n) (n = 2 for the paper's bodies, N - 1 for a chain; otherwise they are called once per time); ``breaks`` are times
     where the path is not smooth (a spline's knots), which integration steps do not cross.
 
     Examples
@@ -48,15 +48,15 @@ class ShapePath:
     def _at(self, f: Callable, t: ArrayLike) -> NDArray:
         t = np.asarray(t, dtype=float).reshape(-1)
         if self.vectorized:
-            return np.asarray(f(t), dtype=float).reshape(t.size, 2)
-        return np.array([np.asarray(f(tk), dtype=float).reshape(2) for tk in t]).reshape(t.size, 2)
+            return np.asarray(f(t), dtype=float).reshape(t.size, -1)
+        return np.array([np.asarray(f(tk), dtype=float).reshape(-1) for tk in t]).reshape(t.size, -1)
 
     @classmethod
     def from_samples(cls, t: ArrayLike, theta: ArrayLike, periodic: bool | None = None) -> ShapePath:
         t = np.asarray(t, dtype=float)
         th = np.asarray(theta, dtype=float)
-        if th.ndim != 2 or th.shape[1] != 2 or th.shape[0] != t.size:
-            raise ValueError(f"theta samples must have shape ({t.size}, 2), got {th.shape}")
+        if th.ndim != 2 or th.shape[1] < 1 or th.shape[0] != t.size:
+            raise ValueError(f"theta samples must have shape ({t.size}, n_shape), e.g. ({t.size}, 2), got {th.shape}")
         if t.size < 4:
             raise ValueError(f"need at least 4 samples of the shape path, got {t.size}")
         if not np.all(np.diff(t) > 0):

@@ -219,7 +219,7 @@ class ConnectionAlongPath:
     def __call__(self, t: NDArray) -> NDArray:
         t = np.asarray(t, dtype=float)
         k = np.clip(np.searchsorted(self.edges, t, side="right") - 1, 0, len(self.coefficients) - 1)
-        out = np.empty(t.shape + (3, 2))
+        out = np.empty(t.shape + self.coefficients[0].shape[1:])  # (..., 3, n_shape)
         for j in np.unique(k):
             sel = k == j
             a, b = self.edges[j], self.edges[j + 1]
@@ -244,7 +244,7 @@ class _Evaluations:
                     f"integration failed: rtol {self.rtol:g} not reached with {MAX_EVALUATIONS} connection evaluations"
                 )
             A = np.asarray(self.model.connection(self.path.theta_at(new)), dtype=float)
-            A = np.broadcast_to(A, (new.size, 3, 2))  # a constant model may answer one matrix
+            A = np.broadcast_to(A, (new.size,) + A.shape[-2:])  # a constant model may answer one matrix
             self.cache.update(zip(new.tolist(), A))
         return np.stack([self.cache[float(t)] for t in ts])
 

@@ -1,4 +1,10 @@
-"""The swimmer: total inertia, local mechanical connection A(theta), curvature and reduced metric.
+"""The swimmer: the paper's bodies (sec. 2) as presets of the general chain, in the paper's angles.
+
+Every number comes from :class:`gaitopt.physics.chain.Chain` (no physics here): the shape map
+``(theta1, theta2)_paper = (theta_1, -theta_2)`` (``S = diag(1, -1)``) turns the chain's
+connection ``A`` into ``A S``, its derivatives into ``dA/dth1 S`` and ``-dA/dth2 S``, the
+curvature into ``-gamma`` and the metric into ``S M_r S``; the links are numbered as the paper
+(link 3, the middle, carries the body frame).  The physics, for reference:
 
 Paper section 2.  With ``g_j = g_3 x_j`` the pose of link j, the body velocity of link j is
 ``xi_j = Ad_{x_j^-1} xi_3 + zeta_j`` (eq. 2.6), ``zeta = Z theta'``.  Stacking all links,
@@ -25,41 +31,24 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gaitopt.physics import se2
-from gaitopt.physics.bem import DEFAULT_TOL, OverlapError, added_mass, added_masses, auto_terms, isolated_added_mass
-from gaitopt.physics.distance import distance_lower_bound, ellipse_distances, lower_bounds
-from gaitopt.physics.geometry import Ellipse, link_poses, link_velocity_jacobian, rigid_inertia
+from gaitopt.physics.bem import DEFAULT_TOL
+from gaitopt.physics.chain import HYDRODYNAMICS, Chain
+from gaitopt.physics.geometry import Ellipse
+from gaitopt.physics.linkage import DEFAULT_CLEARANCE_FACTOR, InvalidShapeError, SwimmerParameterError
 
-HYDRODYNAMICS = ("coupled", "decoupled")
-#: default minimum allowed gap between any two links, in units of the semi-minor axis b
-DEFAULT_CLEARANCE_FACTOR = 0.5
-
+__all__ = ["DEFAULT_CLEARANCE_FACTOR", "HYDRODYNAMICS", "MAX_HINGE_GAP", "PARAMETER_RANGES", "InvalidShapeError",
+           "Swimmer", "SwimmerParameterError"]
 
 #: allowed ranges of the body's parameters (``aspect_ratio`` above 100 is beyond the BEM's terms;
 #: ``hinge_gap`` also bounds the clearance, :attr:`Swimmer.max_clearance`)
 PARAMETER_RANGES = {"semi_major": (1e-3, 1e3), "aspect_ratio": (1.0, 100.0), "hinge_gap": (0.0, 1e4), "rho": (1e-6, 1e6)}
 #: largest hinge gap, in semi-major axes
 MAX_HINGE_GAP = 10.0
-
-
-class InvalidShapeError(ValueError):
-    """A shape at which two links overlap or come closer than the clearance."""
-
-
-class SwimmerParameterError(ValueError):
-    """A body parameter outside its allowed range: ``name``, ``value`` and what is allowed.
-
-    Examples
-    --------
-    >>> try:
-    ...     Swimmer(semi_major=1e-300)
-    ... except SwimmerParameterError as err:
-    ...     print(err.name, "|", err)
-    semi_major | semi_major = 1e-300: a finite number in [0.001, 1000] is allowed
-    """
-
-    def __init__(self, name: str, value, allowed: str) -> None:
-        super().__init__(f"{name} = {value!r}: {allowed}")
-        self.name, self.value, self.allowed = name, value, allowed
+#: the shape map to the chain's angles, ``theta_chain = theta_paper S``
+S = np.diag([1.0, -1.0])
+#: the chain's link (1-based) of each of the Swimmer's links, and the Swimmer's order of the chain's physical links
+CHAIN_LINK = {3: {1: 1, 2: 3, 3: 2}, 2: {1: 1, 2: 3}}
+ORDER = {3: [0, 2, 1], 2: [0, 1]}
 
 
 @dataclass(frozen=True)
@@ -119,12 +108,21 @@ class Swimmer:
         if not (isinstance(self.clearance, (int, float, np.floating, np.integer)) and np.isfinite(self.clearance)
                 and self.clearance >= 0):
             raise SwimmerParameterError("clearance", self.clearance, "a finite number >= 0 is allowed")
-        if not self.clearance < self.max_clearance:
+        body = dict(semi_major=self.semi_major, aspect_ratio=self.aspect_ratio, hinge_gap=self.hinge_gap,
+                    hydrodynamics=self.hydrodynamics, rho=self.rho, tol=self.tol)
+        try:
+            chain = Chain.paper(self.links, clearance=self.clearance, **body)
+        except SwimmerParameterError:
+            try:
+                largest = float(Chain.paper(self.links, clearance=0.0, **body).min_distances(np.zeros(2)))
+            except SwimmerParameterError:
+                largest = 0.0
             raise SwimmerParameterError(
                 "clearance", self.clearance,
                 f"no shape keeps the links that far apart: the largest gap (at the straight shape) is "
-                f"{self.max_clearance:.4g}; a clearance below it is allowed",
-            )
+                f"{largest:.4g}; a clearance below it is allowed",
+            ) from None
+        object.__setattr__(self, "chain", chain)
 
     @property
     def max_clearance(self) -> float:
@@ -139,6 +137,11 @@ class Swimmer:
         return float(self.min_distances(np.zeros(2)))
 
     # -- geometry ---------------------------------------------------------------------------
+    @property
+    def n_shape(self) -> int:
+        """Number of shape variables (2)."""
+        return 2
+
     @property
     def a(self) -> float:
         return float(self.semi_major)
@@ -198,17 +201,24 @@ class Swimmer:
         p = np.asarray(poses, dtype=float)
         return p[..., :2] + np.stack(se2.rotate(p[..., 2], cx, cy), axis=-1)
 
+    def _pairs(self, pairs) -> list[tuple[int, int]]:
+        """The chain's link pairs of the Swimmer's pairs (same order)."""
+        m = CHAIN_LINK[self.links]
+        return [(m[i], m[j]) for i, j in pairs]
+
+    def _theta(self, theta: ArrayLike) -> NDArray:
+        th = np.asarray(theta, dtype=float)
+        if th.shape[-1:] != (2,):
+            raise ValueError(f"theta must have shape (..., 2), got {th.shape}")
+        return th @ S
+
     def ellipses(self, theta: ArrayLike, frame: ArrayLike = (0.0, 0.0, 0.0)) -> list[Ellipse]:
         """The links as ellipses (order link 1, link 2[, link 3]) in the frame ``frame``.
 
         ``frame`` is the pose of the middle link in the frame wanted (default: body frame).
         """
-        poses = link_poses(theta, self.l, self.links)
-        out = []
-        for p in poses:
-            g = se2.compose(frame, p)
-            out.append(Ellipse(self.a, self.b, (g[0], g[1]), g[2]))
-        return out
+        el = self.chain.ellipses(self._theta(theta), frame)
+        return [el[k] for k in ORDER[self.links]]
 
     def link_pairs(self) -> list[tuple[int, int]]:
         """Pairs of physical links (1-based link numbers) whose distance is constrained."""
@@ -240,19 +250,12 @@ class Swimmer:
         >>> Swimmer(hydrodynamics="decoupled").link_distances([[0.0, 0.0]]).round(9).tolist()
         [[48.0, 4.0, 4.0]]
         """
-        th = np.asarray(theta, dtype=float)
-        if th.shape[-1:] != (2,):
-            raise ValueError(f"theta must have shape (..., 2), got {th.shape}")
+        th = self._theta(theta)
         pairs = self.link_pairs() if pairs is None else [tuple(p) for p in pairs]
         for p in pairs:
             if p not in self.link_pairs():
                 raise ValueError(f"pair {p} is not a constrained pair of this swimmer: {self.link_pairs()}")
-        poses = link_poses(th, self.l, self.links)
-        pi = poses[..., [i - 1 for i, _ in pairs], :]
-        pj = poses[..., [j - 1 for _, j in pairs], :]
-        a, b = self.a, self.b
-        zi, zj = pi[..., 0] + 1j * pi[..., 1], pj[..., 0] + 1j * pj[..., 1]
-        return ellipse_distances(a, b, zi, pi[..., 2], a, b, zj, pj[..., 2], return_params=return_params)
+        return self.chain.link_distances(th, self._pairs(pairs), return_params=return_params)
 
     def distances(self, theta: ArrayLike) -> dict[tuple[int, int], float | NDArray]:
         """Exact signed distance between each pair of links at shape(s) ``theta`` (2,) or (..., 2).
@@ -311,44 +314,73 @@ class Swimmer:
         th = np.asarray(theta, dtype=float)
         if th.shape != (2,) or not np.all(np.isfinite(th)):
             raise InvalidShapeError(f"shape must be two finite angles (theta1, theta2), got {theta!r}")
-        el = self.ellipses(th)
-        close = [(i, j) for i, j in self.link_pairs() if distance_lower_bound(el[i - 1], el[j - 1]) < self.clearance]
-        for (i, j), d in zip(close, self.link_distances(th, close)):
-            if d < self.clearance:
-                what = "overlap" if d < 0 else f"are {d:.4g} apart, closer than the clearance {self.clearance:.4g}"
-                raise InvalidShapeError(
-                    f"invalid shape theta=({th[0]:.6g}, {th[1]:.6g}): links {i} and {j} {what}"
-                )
+        self.check_shapes(th[None])
 
-    # -- inertia ----------------------------------------------------------------------------
+    def check_shapes(self, theta: ArrayLike) -> None:
+        """:meth:`check_shape` of every shape (m, 2), the gaps vectorised; raises for the first invalid one
+        (:meth:`gaitopt.physics.chain.Chain.first_violation`).
+
+        Examples
+        --------
+        >>> sw = Swimmer(hydrodynamics="decoupled")
+        >>> sw.check_shapes([[0.0, 0.0], [0.5, -0.5]])  # both valid: nothing happens
+        >>> try:
+        ...     sw.check_shapes([[0.0, 0.0], [3.0, -3.0]])
+        ... except InvalidShapeError as err:
+        ...     print(err)
+        invalid shape theta=(3, -3): links 1 and 2 overlap
+        """
+        th = np.asarray(theta, dtype=float).reshape(-1, 2)
+        finite = np.all(np.isfinite(th), axis=1)
+        v = self.chain.first_violation(th[finite] @ S, self._pairs(self.link_pairs()))
+        first = np.flatnonzero(finite)[v[0]] if v is not None else th.shape[0]
+        if not np.all(finite[:first]):
+            raise InvalidShapeError(
+                f"shape must be two finite angles (theta1, theta2), got {th[np.flatnonzero(~finite)[0]]!r}")
+        if v is not None:
+            back = {c: s for s, c in CHAIN_LINK[self.links].items()}
+            i, j = sorted(back[c] for c in v[1])
+            d, t = v[2], th[first]
+            what = "overlap" if d < 0 else f"are {d:.4g} apart, closer than the clearance {self.clearance:.4g}"
+            raise InvalidShapeError(f"invalid shape theta=({t[0]:.6g}, {t[1]:.6g}): links {i} and {j} {what}")
+
+    def _chain_call(self, f, th: NDArray, *args):
+        """``f(th S, *args)`` with the chain's BEM overlap errors worded in the paper's shape and links."""
+        try:
+            return f(th @ S, *args)
+        except InvalidShapeError as err:
+            if not hasattr(err, "links"):
+                raise
+            back = {c: s for s, c in CHAIN_LINK[self.links].items()}
+            i, j = sorted(back[c] for c in err.links)
+            t = th.reshape(-1, 2)[err.index]
+            raise InvalidShapeError(  # the BEM's wording, its bodies in the Swimmer's order from 0
+                f"invalid shape theta=({t[0]:.6g}, {t[1]:.6g}): bodies {i - 1} and {j - 1} overlap or touch") from None
+
+    # -- inertia (the links in the Swimmer's order) -----------------------------------------------
+    @cached_property
+    def _perm(self) -> NDArray:
+        """``P`` with ``I_swimmer = P I_chain P^T`` (3-blocks of the chain's physical links reordered)."""
+        order = ORDER[self.links]
+        P = np.zeros((3 * len(order), 3 * len(order)))
+        for s, c in enumerate(order):
+            P[3 * s:3 * s + 3, 3 * c:3 * c + 3] = np.eye(3)
+        return P
+
     def body_inertia(self) -> NDArray:
         """Block-diagonal rigid-body inertia of the links (neutrally buoyant)."""
-        return self._body_inertia.copy()
-
-    @cached_property
-    def _body_inertia(self) -> NDArray:
-        el = self.ellipses((0.0, 0.0))
-        n = len(el)
-        out = np.zeros((3 * n, 3 * n))
-        for k, e in enumerate(el):
-            out[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = rigid_inertia(e, self.rho)
-        return out
+        return self._perm @ self.chain.body_inertia() @ self._perm.T
 
     def fluid_added_mass(self, theta: ArrayLike, terms=None) -> NDArray:
         """Fluid added-mass matrix of the links (blocks in each link's frame)."""
-        el = self.ellipses(theta)
-        if self.hydrodynamics == "decoupled":
-            out = np.zeros((3 * len(el), 3 * len(el)))
-            for k, e in enumerate(el):
-                out[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = isolated_added_mass(e, self.rho)
-            return out
-        return added_mass(el, self.rho, terms=terms, tol=self.tol)
+        if terms is not None and not np.isscalar(terms):
+            terms = [list(terms)[k] for k in np.argsort(ORDER[self.links])]
+        return self._perm @ self.chain.fluid_added_mass(self._theta(theta), terms) @ self._perm.T
 
     def bem_terms(self, theta: ArrayLike) -> list[int] | None:
         """Laurent terms per link the BEM would use at ``theta`` (None when decoupled)."""
-        if self.hydrodynamics == "decoupled":
-            return None
-        return auto_terms(self.ellipses(theta), self.tol)
+        n = self.chain.bem_terms(self._theta(theta))
+        return None if n is None else [n[k] for k in ORDER[self.links]]
 
     def total_inertia(self, theta: ArrayLike, check: bool = True, terms=None) -> NDArray:
         """Total (body + fluid) inertia ``I`` of eq. (2.5), shape (3 n, 3 n)."""
@@ -359,30 +391,34 @@ class Swimmer:
             )
         if check:
             self.check_shape(th)
-        try:
-            return self.body_inertia() + self.fluid_added_mass(th, terms)
-        except OverlapError as err:
-            raise InvalidShapeError(f"invalid shape theta=({th[0]:.6g}, {th[1]:.6g}): {err}") from None
-
-    def _B_Z(self, theta: NDArray) -> tuple[NDArray, NDArray]:
-        poses = link_poses(theta, self.l, self.links)
-        B = np.vstack([se2.adjoint(se2.inverse(p)) for p in poses])
-        return B, link_velocity_jacobian(self.l, self.links)
+        if terms is not None and not np.isscalar(terms):
+            terms = [list(terms)[k] for k in np.argsort(ORDER[self.links])]
+        return self._perm @ self._chain_call(self.chain.total_inertia, th, False, terms) @ self._perm.T
 
     def connection_from_inertia(self, theta: ArrayLike, I: NDArray) -> NDArray:
         """``A = I_loc^-1 B^T I Z`` (eqs. 2.8, 2.9) from a total inertia ``I`` of eq. (2.5) at ``theta``
         (e.g. from another added-mass method, for comparisons)."""
-        B, Z = self._B_Z(np.asarray(theta, dtype=float))
-        Iloc = B.T @ I @ B
-        return np.linalg.solve(Iloc, B.T @ I @ Z)
+        return self.chain.connection_from_inertia(self._theta(theta), self._perm.T @ I @ self._perm) @ S
 
+    def locked_inertia(self, theta: ArrayLike, check: bool = True) -> NDArray:
+        """Locked inertia ``I_loc = B^T I B`` (eq. 2.8)."""
+        if check:
+            self.check_shape(theta)
+        return self._chain_call(self.chain.locked_inertia, np.asarray(theta, dtype=float), False)
+
+    def link_velocities(self, theta: ArrayLike, dtheta: ArrayLike, xi3: ArrayLike) -> NDArray:
+        """Body velocities of all links ``Xi = B xi_3 + Z theta'`` (eq. 2.6)."""
+        X = self.chain.link_velocities(self._theta(theta), S @ np.asarray(dtheta, dtype=float), xi3)
+        return self._perm @ X
+
+    # -- connection, curvature, metric ------------------------------------------------------
     def connection(self, theta: ArrayLike, check: bool = True) -> NDArray:
         """Local connection ``A(theta)``, shape (..., 3, 2); rows (u, v, omega), columns th1, th2.
 
-        The middle link's body velocity is ``xi = -A(theta) theta'`` (eq. 2.9).  Many shapes
-        (..., 2) are evaluated as one batch: the link poses, the clearance check and the BEM's
-        term counts vectorised over the shapes (:func:`gaitopt.physics.bem.added_masses`), then
-        one BEM solve per shape; each result equals the one-shape call.
+        The middle link's body velocity is ``xi = -A(theta) theta'`` (eq. 2.9): the chain's
+        connection (:meth:`gaitopt.physics.chain.Chain.connection`, one batch: the link poses,
+        the clearance check and the BEM's term counts vectorised over the shapes, then one BEM
+        solve per shape) times ``S``; each result equals the one-shape call.
 
         Examples
         --------
@@ -397,117 +433,23 @@ class Swimmer:
         flat = th.reshape(-1, 2)
         if check:
             self.check_shapes(flat)
-        poses = link_poses(flat, self.l, self.links)  # (m, links, 3)
-        try:
-            I = self.body_inertia() + self._fluid_added_masses(poses)
-        except OverlapError as err:
-            t = flat[getattr(err, "index", 0)]
-            raise InvalidShapeError(f"invalid shape theta=({t[0]:.6g}, {t[1]:.6g}): {err}") from None
-        B = self._B_batch(poses)
-        BtI = np.swapaxes(B, -1, -2) @ I
-        A = np.linalg.solve(BtI @ B, BtI @ link_velocity_jacobian(self.l, self.links))  # eqs. (2.8), (2.9)
-        return A.reshape(th.shape[:-1] + (3, 2))
-
-    def check_shapes(self, theta: ArrayLike) -> None:
-        """:meth:`check_shape` of every shape (m, 2), the gaps vectorised; raises for the first invalid one.
-
-        Examples
-        --------
-        >>> sw = Swimmer(hydrodynamics="decoupled")
-        >>> sw.check_shapes([[0.0, 0.0], [0.5, -0.5]])  # both valid: nothing happens
-        >>> try:
-        ...     sw.check_shapes([[0.0, 0.0], [3.0, -3.0]])
-        ... except InvalidShapeError as err:
-        ...     print(err)
-        invalid shape theta=(3, -3): links 1 and 2 overlap
-        """
-        th = np.asarray(theta, dtype=float).reshape(-1, 2)
-        if th.shape[0] == 1:
-            return self.check_shape(th[0])
-        finite = np.all(np.isfinite(th), axis=1)
-        poses = link_poses(th[finite], self.l, self.links)
-        z, r = poses[..., 0] + 1j * poses[..., 1], np.exp(1j * poses[..., 2])
-        near = np.zeros(int(finite.sum()), dtype=bool)
-        for i, j in self.link_pairs():  # the cheap certified bound first, as check_shape
-            near |= lower_bounds(self.a, self.b, z[:, i - 1], r[:, i - 1], self.a, self.b, z[:, j - 1], r[:, j - 1]) < self.clearance
-        suspect = ~finite
-        suspect[finite] = near
-        for k in np.flatnonzero(suspect):  # the one-shape check decides (and words the error)
-            self.check_shape(th[k])
-
-    def _fluid_added_masses(self, poses: NDArray) -> NDArray:
-        """Fluid added masses (m, 3n, 3n) of the links at body-frame link poses (m, n, 3)."""
-        if self.hydrodynamics == "decoupled":
-            return np.broadcast_to(self.fluid_added_mass((0.0, 0.0)), (poses.shape[0], 3 * self.links, 3 * self.links))
-        return added_masses(self.a, self.b, poses[..., 0] + 1j * poses[..., 1], poses[..., 2], self.rho, self.tol)
-
-    @staticmethod
-    def _B_batch(poses: NDArray) -> NDArray:
-        """``B = [Ad_{x_j^-1}]`` (m, 3n, 3) from link poses (m, n, 3), vectorised :meth:`_B_Z`."""
-        x, y, beta = poses[..., 0], poses[..., 1], poses[..., 2]
-        c, s = np.cos(beta), np.sin(beta)
-        # Ad of x^-1 = (-(c x + s y), s x - c y, -beta): [[c, s, s x - c y], [-s, c, c x + s y], [0, 0, 1]]
-        B = np.zeros(poses.shape[:-1] + (3, 3))
-        B[..., 0, 0], B[..., 0, 1], B[..., 0, 2] = c, s, s * x - c * y
-        B[..., 1, 0], B[..., 1, 1], B[..., 1, 2] = -s, c, c * x + s * y
-        B[..., 2, 2] = 1.0
-        return B.reshape(poses.shape[0], -1, 3)
-
-    def locked_inertia(self, theta: ArrayLike, check: bool = True) -> NDArray:
-        """Locked inertia ``I_loc = B^T I B`` (eq. 2.8)."""
-        th = np.asarray(theta, dtype=float)
-        B, _ = self._B_Z(th)
-        return B.T @ self.total_inertia(th, check) @ B
+        return (self._chain_call(self.chain.connection, flat, False) @ S).reshape(th.shape[:-1] + (3, 2))
 
     def metric(self, theta: ArrayLike, check: bool = True) -> NDArray:
         """Reduced shape-space kinetic-energy metric ``M_r(theta)``, shape (..., 2, 2)."""
         th = np.asarray(theta, dtype=float)
-        if th.ndim > 1:
-            return np.stack([self.metric(t, check) for t in th.reshape(-1, 2)]).reshape(th.shape[:-1] + (2, 2))
-        I = self.total_inertia(th, check)
-        B, Z = self._B_Z(th)
-        IZ = I @ Z
-        Mr = Z.T @ IZ - (B.T @ IZ).T @ np.linalg.solve(B.T @ I @ B, B.T @ IZ)
-        return 0.5 * (Mr + Mr.T)
-
-    def _link_motions(self, theta: NDArray) -> list[list[tuple[complex, float]]]:
-        """d(pose)/d(theta_i) of every physical link (centroid velocity, angular velocity)."""
-        t1, t2 = theta
-        l = self.l
-        zero = (0j, 0.0)
-        m1 = [(complex(-l * np.sin(t1), -l * np.cos(t1)), -1.0), zero] + [zero] * (self.links - 2)
-        m2 = [zero, (complex(l * np.sin(t2), l * np.cos(t2)), -1.0)] + [zero] * (self.links - 2)
-        return [m1, m2]
-
-    def _dB(self, theta: NDArray) -> list[NDArray]:
-        """Derivatives of ``B = [Ad_{x_j^-1}]`` with respect to theta1 and theta2 (analytic)."""
-        poses = link_poses(theta, self.l, self.links)
-        out = []
-        for _i, motion in enumerate(self._link_motions(theta)):
-            dB = np.zeros((3 * self.links, 3))
-            for j, (dc, dphi) in enumerate(motion):
-                if dc == 0 and dphi == 0:
-                    continue
-                px, py, phi = poses[j]
-                c, s = np.cos(phi), np.sin(phi)
-                # Ad_{x^-1} = [[c, s, s px - c py], [-s, c, c px + s py], [0, 0, 1]]
-                dB[3 * j : 3 * j + 3] = [
-                    [-s * dphi, c * dphi, dphi * (c * px + s * py) + s * dc.real - c * dc.imag],
-                    [-c * dphi, -s * dphi, dphi * (-s * px + c * py) + c * dc.real + s * dc.imag],
-                    [0.0, 0.0, 0.0],
-                ]
-            out.append(dB)
-        return out
+        flat = th.reshape(-1, 2)
+        if check:
+            self.check_shapes(flat)
+        return (S @ self._chain_call(self.chain.metric, flat, False) @ S).reshape(th.shape[:-1] + (2, 2))
 
     def connection_and_derivatives(self, theta: ArrayLike, check: bool = True, metric: bool = False):
         """``A``, ``dA/dth1``, ``dA/dth2`` at one shape (and ``M_r`` with ``metric=True``).
 
-        The derivatives are exact derivatives of the discrete connection: the BEM system is
-        differentiated along the links' motions (:func:`gaitopt.physics.bem.added_mass` with
-        ``motions``), and ``B`` analytically; then
-        ``dA = I_loc^-1 (dB^T I Z + B^T dI Z - dI_loc A)``.  With ``metric``, the reduced metric
-        ``M_r = Z^T I Z - (B^T I Z)^T A`` from the same inertia (one BEM solve for all four, as
-        :meth:`metric`).
+        The derivatives are exact derivatives of the discrete connection
+        (:meth:`gaitopt.physics.chain.Chain.connection_and_derivatives`: the BEM system is
+        differentiated along the links' motions, the kinematics analytically), mapped by ``S``.
+        With ``metric``, the reduced metric from the same inertia (one BEM solve for all four).
 
         Examples
         --------
@@ -519,29 +461,10 @@ class Swimmer:
         th = np.asarray(theta, dtype=float)
         if check:
             self.check_shape(th)
-        el = self.ellipses(th)
-        if self.hydrodynamics == "coupled":
-            try:
-                Mf, dMf = added_mass(el, self.rho, tol=self.tol, motions=self._link_motions(th))
-            except OverlapError as err:
-                raise InvalidShapeError(f"invalid shape theta=({th[0]:.6g}, {th[1]:.6g}): {err}") from None
-        else:
-            Mf = self.fluid_added_mass(th)
-            dMf = [np.zeros_like(Mf), np.zeros_like(Mf)]
-        I = self.body_inertia() + Mf
-        B, Z = self._B_Z(th)
-        IB, IZ = I @ B, I @ Z
-        Iloc = B.T @ IB  # eq. (2.8)
-        BtIZ = B.T @ IZ
-        A = np.linalg.solve(Iloc, BtIZ)  # eq. (2.9)
-        out = [A]
-        for dB, dI in zip(self._dB(th), dMf):
-            dIloc = dB.T @ IB + B.T @ dI @ B + IB.T @ dB
-            out.append(np.linalg.solve(Iloc, dB.T @ IZ + B.T @ dI @ Z - dIloc @ A))
+        A, dA, M = self._chain_call(self.chain.connection_and_derivatives, th, False, True)
         if not metric:
-            return out[0], out[1], out[2]
-        Mr = Z.T @ IZ - BtIZ.T @ A
-        return out[0], out[1], out[2], 0.5 * (Mr + Mr.T)
+            return A @ S, dA[0] @ S, -dA[1] @ S
+        return A @ S, dA[0] @ S, -dA[1] @ S, S @ M @ S
 
     def curvature(self, theta: ArrayLike, check: bool = True) -> NDArray:
         """Curvature ``gamma(theta)`` of eq. (4.2)-(4.3), shape (..., 3), order (u, v, omega)."""
@@ -549,9 +472,3 @@ class Swimmer:
         if th.ndim > 1:
             return np.stack([self.curvature(t, check) for t in th.reshape(-1, 2)]).reshape(th.shape[:-1] + (3,))
         return se2.curvature(*self.connection_and_derivatives(th, check))
-
-    # -- impulse ----------------------------------------------------------------------------
-    def link_velocities(self, theta: ArrayLike, dtheta: ArrayLike, xi3: ArrayLike) -> NDArray:
-        """Body velocities of all links ``Xi = B xi_3 + Z theta'`` (eq. 2.6)."""
-        B, Z = self._B_Z(np.asarray(theta, dtype=float))
-        return B @ np.asarray(xi3, dtype=float) + Z @ np.asarray(dtheta, dtype=float)

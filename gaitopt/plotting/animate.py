@@ -198,7 +198,7 @@ def figure_fit(file: str | Path, fit) -> None:
     ax.set_xlabel("B")
     ax.set_ylabel(r"$\langle\kappa\rangle = 2\sin(\beta/2)/\delta$")
     ax.legend(fontsize=7)
-    ax.set_title(f"curvature per period, A = {fit.amplitude:g}", fontsize=10)
+    ax.set_title(f"curvature per period, {fit.label}", fontsize=10)
     ax = axs[1]
     ax.plot(B[u], fit.delta[u], "o", color="tab:green", ms=4)
     ax.plot(B[~u], fit.delta[~u], "x", color="0.5", ms=4)

@@ -139,16 +139,21 @@ def save_figure(fig: Figure, path: str | Path, dpi: int | None = None, bbox_inch
     write_with(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches=bbox_inches))
 
 
-def symmetric_limit(Z: NDArray, valid: NDArray, q: float = 99.5) -> float:
-    """Colour limit of a signed field: the ``q``-th percentile of ``|Z|`` over the valid, finite values.
+def symmetric_limit(Z: NDArray, valid: NDArray) -> float:
+    """Colour limit of a signed field: the largest ``|Z|`` over the valid, finite values (over all
+    finite values where none is valid; 1.0 where that is empty or zero).
 
-    A percentile rather than the maximum, since the curvature grows steeply next to contact;
-    1.0 when no value is valid.
+    The maximum, not a percentile: optimal loops run along the clearance, where the curvature is
+    largest, and a percentile would clip them to one colour.  Every signed map uses this limit.
 
     Examples
     --------
-    >>> symmetric_limit(np.array([-3.0, 1.0, 2.0]), np.array([True, True, False]), q=100)
+    >>> symmetric_limit(np.array([-3.0, 1.0, 2.0]), np.array([True, True, False]))
     3.0
+    >>> symmetric_limit(np.array([0.0, np.nan]), np.array([True, True]))
+    1.0
     """
-    z = np.abs(Z[valid & np.isfinite(Z)])
-    return float(np.percentile(z, q)) if z.size else 1.0
+    finite = np.isfinite(Z)
+    z = np.abs(Z[(valid & finite) if np.any(valid & finite) else finite])
+    top = float(z.max()) if z.size else 0.0
+    return top if top > 0 else 1.0

@@ -49,8 +49,9 @@ def gait_figure(
         A :class:`~gaitopt.io.gaitfile.Gait` (or anything with ``t`` (n,), ``theta`` (n, 2) and
         middle-link ``poses`` (n, 3)).
     swimmer
-        The :class:`~gaitopt.physics.swimmer.Swimmer` drawn.
+        The :class:`~gaitopt.physics.swimmer.Swimmer` or :class:`~gaitopt.physics.chain.Chain` drawn (all links).
     field
+        With three or more joint angles the first panel shows them along time instead and ``field`` is unused.
         ``paper=False``: a surrogate or table (see :func:`~gaitopt.plotting.shape_space.curvature_map`).
         ``paper=True``: the sampled map ``(theta1, theta2, Z, valid)`` of the curvature ``component``.
     title
@@ -73,7 +74,10 @@ def gait_figure(
     else:
         fig = new_figure(1, 3, size=(15.0, 4.6))
         axs = fig.axes[:3]
-    _loop_on_map(axs[0], gait.theta, field, component, theta_max, swimmer.clearance, paper)
+    if np.shape(gait.theta)[1] == 2:
+        _loop_on_map(axs[0], gait.theta, field, component, theta_max, swimmer.clearance, paper)
+    else:  # three or more joint angles: no 2-D map of the whole shape space
+        _angles_panel(axs[0], gait.t, gait.theta)
     if paper:
         _rotation_panel(axs[1], gait.t, gait.poses)
     else:
@@ -97,6 +101,17 @@ def _loop_on_map(ax, theta: NDArray, field, component: str, theta_max: float | N
     curvature_map(ax, field, component, theta_max=theta_max, clearance=clearance)
     shape_loop(ax, theta)
     ax.set_title("shape loop on the curvature map")
+
+
+def _angles_panel(ax, t: NDArray, theta: NDArray) -> None:
+    """The joint angles along time (bodies with three or more joints)."""
+    for k in range(theta.shape[1]):
+        ax.plot(t, theta[:, k], lw=1.5, label=rf"$\theta_{k + 1}$")
+    ax.legend(loc="best", fontsize=7)
+    ax.set_xlabel("t (time units)")
+    ax.set_ylabel("joint angle (rad)")
+    ax.set_title("joint angles along the gait")
+    ax.grid(alpha=0.3)
 
 
 def _snapshot_panel(ax, swimmer, theta: NDArray, n: int, snapshots: int) -> None:

@@ -139,7 +139,8 @@ def map_panel(
 ):
     """A paper panel: field ``Z`` hatched where invalid, dashed zero contour, colour bar ``label (unit)``.
 
-    The colour limit defaults to the 99.5th percentile of ``|Z|`` over the valid shapes.  Returns the mesh.
+    The colour limit defaults to the largest ``|Z|`` over the valid shapes
+    (:func:`~gaitopt.plotting.common.symmetric_limit`).  Returns the mesh.
     """
     vmax = symmetric_limit(Z, valid) if limit is None else limit
     mesh = field_mesh(ax, theta1, theta2, Z, valid, vmax, cmap, invalid="hatch")
@@ -206,8 +207,8 @@ def curvature_map(
     clearance
         Required gap for the validity shading of a surrogate (default: the surrogate's own).
     vmax
-        Colour limit (default: the 98th percentile of ``|gamma|`` over the valid shapes, since the
-        curvature grows steeply next to contact).
+        Colour limit (default: the largest ``|gamma|`` over the valid shapes drawn, those at least
+        the clearance apart: :func:`~gaitopt.plotting.common.symmetric_limit`).
 
     Returns
     -------
@@ -221,8 +222,7 @@ def curvature_map(
     c = component_index(component)
     t1, t2, gam, valid = _sample(surrogate_or_table, c, theta_max, n, clearance)
     if vmax is None:
-        vmax = symmetric_limit(gam, valid if valid.any() else np.ones_like(valid), q=98)
-        vmax = vmax if vmax > 0 else 1.0
+        vmax = symmetric_limit(gam, valid)
     mesh = field_mesh(ax, t1, t2, gam, valid, vmax, cmap, invalid="shade" if shade_invalid else None)
     if colorbar:
         ax.figure.colorbar(mesh, ax=ax, shrink=0.8, label="curvature " + _INDEX_LABEL[c])

@@ -24,7 +24,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from gaitopt.io.atomic import output_set, write_json
+from gaitopt.io.atomic import default_output, output_set, write_json
 from gaitopt.io.progress import Progress
 from gaitopt.plotting.common import set_fast
 from gaitopt.reproduce.sections_connection import coupling_section, from_straight_section, loop_section, maps_section
@@ -49,13 +49,14 @@ SECTIONS = (
 PROGRESS_TOTAL = 4 * 4 + 33
 
 
-def run(out: str | Path = "results", quick: bool = False, grid: int | None = None, progress: bool = True) -> dict:
+def run(out: str | Path | None = None, quick: bool = False, grid: int | None = None, progress: bool = True) -> dict:
     """Regenerate the report in ``out``; returns the computed results (also written as JSON).
 
     Parameters
     ----------
     out
-        Output directory (created if missing): ``REPORT.md`` and ``report/``.
+        Output directory (created if missing): ``REPORT.md`` and ``report/``; default
+        ``gaitopt-out/reproduce`` (:func:`~gaitopt.io.atomic.default_output`; results/regenerate.sh writes results/).
     quick
         Coarse grids sampled on the fly and loose tolerances (well under two minutes).
     grid
@@ -67,6 +68,7 @@ def run(out: str | Path = "results", quick: bool = False, grid: int | None = Non
     --------
     >>> run("/tmp/repro", quick=True, grid=7, progress=False)  # doctest: +SKIP
     """
+    out = default_output("reproduce") if out is None else out
     s = Settings.make(quick, grid)
     bar = Progress(total=PROGRESS_TOTAL, enabled=progress)
     # REPORT.md and report/ are one output set: staged, swapped in at the end (previous or new, never a mix)

@@ -185,6 +185,28 @@ class FamilyFit:
         self.inverse = PchipInterpolator(kd[order], Bd[order], extrapolate=False)
         self.forward = float(self.direction[i0])
 
+    @property
+    def family(self) -> GaitFamily:
+        """The loops ``theta(phase, B)`` (eq. 5.1); the optimal family's are its blended members."""
+        return GaitFamily(self.amplitude)
+
+    @property
+    def label(self) -> str:
+        """A few words naming the family (figure titles, log lines)."""
+        return f"A = {self.amplitude:g}"
+
+    def loop_effort(self, B: ArrayLike) -> NDArray:
+        """``int_0^{2 pi} |d theta / d phi|^2 d phi`` of the loop at ``B``: ``2 pi A^2`` for every ``B`` (5.1)."""
+        return np.full(np.shape(B), 2.0 * np.pi * self.amplitude**2)
+
+    def effort_per_length(self, B: ArrayLike) -> NDArray:
+        """Effort ``int |theta'|^2 dt`` per unit path length at unit speed of the loop at ``B``.
+
+        At speed ``v`` the phase rate is ``omega = 2 pi v / delta`` (5.4), so one cycle costs
+        ``omega E`` with ``E`` :meth:`loop_effort` and covers ``delta``: ``2 pi v E / delta^2``.
+        """
+        return 2.0 * np.pi * self.loop_effort(B) / self.delta_poly(np.asarray(B, dtype=float)) ** 2
+
     def kappa_fit(self, B: ArrayLike) -> NDArray:
         """Fitted curvature per period ``2 sin(beta(B) / 2) / delta(B)`` (eq. 5.2 of the fitted polynomials)."""
         return 2.0 * np.sin(0.5 * self.beta_poly(B)) / self.delta_poly(B)
@@ -229,6 +251,7 @@ class FamilyFit:
     def as_dict(self) -> dict:
         ie = self.inverse_error()
         return {
+            "kind": "circle",
             "amplitude": self.amplitude,
             "model": self.model,
             "degree": self.degree,
@@ -321,7 +344,7 @@ class AdiabaticPlan:
     position), and the centroid itself starts level with ``r(0)`` along that chord.
     """
 
-    family: GaitFamily
+    family: GaitFamily  # or the optimal family's loops (gaitopt.tracking.optimal_family.FourierLoops)
     fit: FamilyFit
     t: NDArray
     offset: PchipInterpolator
@@ -380,8 +403,8 @@ def plan_adiabatic(
     p0 = r1 - R @ m0
     # slide along the chord so that the centroid itself starts level with r(0)
     u = (r2 - r1) / np.linalg.norm(r2 - r1)
-    c0 = p0 + R @ swimmer.centroid(GaitFamily(fit.amplitude).theta(0.0, B0))
+    c0 = p0 + R @ swimmer.centroid(fit.family.theta(0.0, B0))
     p0 = p0 - float(np.dot(c0 - path.position(0.0), u)) * u
     start = np.array([*p0, heading])
     _, sat_f = fit.offset_for(path.curvature(tf[tf <= T]))
-    return AdiabaticPlan(GaitFamily(fit.amplitude), fit, t, Bi, wi, phase, sat_f, start, T)
+    return AdiabaticPlan(fit.family, fit, t, Bi, wi, phase, sat_f, start, T)

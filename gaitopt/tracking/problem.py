@@ -9,11 +9,14 @@ from gaitopt.io.toml import SectionReader, read_toml
 from gaitopt.optimal.ipopt import check_ipopt_options
 from gaitopt.optimal.problem import parse_swimmer
 from gaitopt.physics.swimmer import Swimmer
+from gaitopt.tracking.optimal_family import OptimalFamilySettings
 from gaitopt.tracking.paths import DesiredPath, path_from_config
 from gaitopt.tracking.tracker import TrackerOptions
 
 #: the tracking methods, in the order they run
 METHODS = ("adiabatic", "optimal")
+#: the gait families (``[family] kind``): the paper's circles (5.1) or the optimal gaits
+FAMILIES = ("circle", "optimal")
 
 
 @dataclass
@@ -37,6 +40,8 @@ class TrackProblem:
     max_offset: float | None = None
     min_delta_ratio: float = 0.5
     optimal: TrackerOptions = field(default_factory=TrackerOptions)
+    family: str = "circle"
+    optimal_family: OptimalFamilySettings = field(default_factory=OptimalFamilySettings)
     description: str = ""
 
 
@@ -57,10 +62,15 @@ def load_track_problem(file: str | Path) -> TrackProblem:
     desc = top.string("description", "")
     sw_reader = top.section("swimmer")
     swimmer = parse_swimmer(sw_reader.table, fname)
+    if not isinstance(swimmer, Swimmer):  # an N-link chain (issue 12): tracking supports the paper's bodies
+        raise sw_reader.error("links", sw_reader.table.get("links", 3),
+                              "tracking supports the paper's bodies: links 2 or 3, numbers only, the default frame")
     path = path_from_config(top.section("path", required=True), fname, Path(file).parent)
     tr = top.section("track")
+    fam = top.section("family")
     top.done()
     prob = TrackProblem(name=name, file=fname, swimmer=swimmer, path=path, description=desc)
+    prob.family, prob.optimal_family = _family(fam)
     methods = tr.raw("methods", list(METHODS))
     if not (isinstance(methods, list) and methods and all(m in METHODS for m in methods) and len(set(methods)) == len(methods)):
         raise tr.error("methods", methods, f"a non-empty list of distinct methods from {list(METHODS)} is allowed")
@@ -103,3 +113,19 @@ def load_track_problem(file: str | Path) -> TrackProblem:
         raise op.error("step_cycles", o.step_cycles, f"at most horizon_cycles ({o.horizon_cycles:g}) is allowed")
     prob.optimal = o
     return prob
+
+
+def _family(r) -> tuple[str, OptimalFamilySettings]:
+    """The ``[family]`` section: ``kind`` and the optimal family's settings (read with either kind, so that
+    ``gaitopt track --family optimal`` uses them)."""
+    kind = r.choice("kind", "circle", FAMILIES)
+    d = OptimalFamilySettings()
+    st = OptimalFamilySettings(
+        members=r.integer("members", d.members, 3, 101),
+        displacement=r.number("displacement", None, lo=0.0, lo_open=True),
+        beta_max=r.number("beta_max", None, 0.0, 3.0, lo_open=True),
+        intervals=r.integer("intervals", d.intervals, 8, 400),
+        harmonics=r.integer("harmonics", d.harmonics, 2, 40),
+    )
+    r.done()
+    return kind, st

@@ -22,13 +22,16 @@ from numpy.typing import ArrayLike, NDArray
 from gaitopt.errors import UserError, config_error
 from gaitopt.io.atomic import output_set, write_csv, write_json, write_text
 from gaitopt.io.gaitfile import Gait, write_gait
+from gaitopt.optimal.export import export_info, world_link_poses
 from gaitopt.physics.motion import ShapePath
 from gaitopt.physics.swimmer import Swimmer
 from gaitopt.surrogate.sampled import sampled_surrogate
 from gaitopt.surrogate.splines import Surrogate
 from gaitopt.surrogate.store import surrogate_for
+from gaitopt.surrogate.table import table_key
 from gaitopt.tracking.family import AdiabaticPlan, FamilyFit, GaitFamily, fit_family, plan_adiabatic
 from gaitopt.tracking.metrics import simulate_piecewise, tracking_metrics
+from gaitopt.tracking.optimal_family import fit_optimal_family
 from gaitopt.tracking.paths import DesiredPath
 from gaitopt.tracking.problem import TrackProblem
 from gaitopt.tracking.tracker import track_optimal
@@ -104,6 +107,19 @@ def problem_fit(problem: TrackProblem, surrogate, source: str = "given") -> Fami
                       model_name=f"surrogate ({source})", min_delta_ratio=problem.min_delta_ratio)
 
 
+def problem_family(problem: TrackProblem, surrogate, source: str = "given", log: Callable[[str], None] | None = None) -> FamilyFit:
+    """The gait family the problem asks for (``[family] kind``): the circle family's fit
+    (:func:`problem_fit`) or the optimal family built on it
+    (:func:`~gaitopt.tracking.optimal_family.fit_optimal_family`, cached for the table's and the
+    sampled surrogates, not for a given one)."""
+    fit = problem_fit(problem, surrogate, source)
+    if problem.family != "optimal":
+        return fit
+    key = {"table": lambda: "table " + table_key(problem.swimmer), "sampled grid": lambda: "sampled grid"}.get(source)
+    return fit_optimal_family(surrogate, problem.swimmer, fit, problem.optimal_family, cache_key=key() if key else None,
+                              log=log, model_name=f"surrogate ({source})")
+
+
 def sweep_limits(problem: TrackProblem, scales: ArrayLike, surrogate, model=None, log: Callable[[str], None] | None = None) -> list[dict]:
     """The adiabatic method's error on copies of the problem's path scaled by ``scales``.
 
@@ -113,7 +129,7 @@ def sweep_limits(problem: TrackProblem, scales: ArrayLike, surrogate, model=None
     surrogate, which the fit also uses, so the error is the method's own, not the surrogate's).
     """
     sw = problem.swimmer
-    fit = problem_fit(problem, surrogate)
+    fit = problem_family(problem, surrogate)
     model = surrogate if model is None else model
     rows = []
     for f in np.asarray(scales, dtype=float):
@@ -209,10 +225,10 @@ def solve_track(problem: TrackProblem, surrogate=None, log: Callable[[str], None
         src = "given"
     timings["surrogate"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    fit = problem_fit(problem, surrogate, src)
+    fit = problem_family(problem, surrogate, src, say)
     timings["fit"] = time.perf_counter() - t0
     kr = fit.kappa_range
-    say(f"fit: A = {fit.amplitude:g}, B in [{fit.B_range[0]:.3f}, {fit.B_range[1]:.3f}], kappa in [{kr[0]:.4g}, {kr[1]:.4g}] "
+    say(f"fit ({problem.family} family): {fit.label}, {'beta' if problem.family == 'optimal' else 'B'} in [{fit.B_range[0]:.3f}, {fit.B_range[1]:.3f}], kappa in [{kr[0]:.4g}, {kr[1]:.4g}] "
         f"(min radius {1 / max(abs(k) for k in kr):.4g}), delta(0) = {fit.delta_poly(0.0):.4g}, "
         f"forward direction {fit.forward_direction:.4f} rad in the body frame")
     path = problem.path
@@ -269,7 +285,9 @@ def _write_method_files(problem: TrackProblem, out: dict, od: Path, name: str, r
     info = {"problem": problem.name, "method": name, "swimmer": problem.swimmer.as_dict(), "metrics": r.metrics,
             "start_pose": out["plan"].start, "poses_from": "direct BEM simulation (gaitopt.physics.motion with the Swimmer)",
             **{k: v for k, v in r.info.items() if not k.startswith("_") and k not in ("offset", "omega")}}
-    m["shape_csv"] = write_gait(od, Gait(r.t, r.theta, r.dtheta, r.poses), info, stem=name)["csv"].name
+    gait = Gait(r.t, r.theta, r.dtheta, r.poses, model="bem", link_poses=world_link_poses(problem.swimmer, r.theta, r.poses))
+    info = {**export_info(problem.swimmer, ("bem",)), **info}  # the body, units and poses (gaitopt.optimal.export)
+    m["shape_csv"] = write_gait(od, gait, info, stem=name)["csv"].name
     _write_csv(od / f"{name}_body_path.csv", "t,x,y,x_desired,y_desired", [r.t, r.centroid, problem.path.position(r.t)])
     m["body_path_csv"] = f"{name}_body_path.csv"
 
@@ -327,7 +345,7 @@ def _write_set(problem: TrackProblem, out: dict, od: Path, say: Callable[[str], 
         "tracked_point": "centroid of the links",
         "path": {"duration": path.duration, "length": path.length(),
                  "max_abs_curvature": float(np.max(np.abs(path.curvature(dense))))},
-        "options": {"amplitude": problem.amplitude, "fit_points": problem.fit_points, "fit_degree": problem.fit_degree,
+        "options": {"family": problem.family, "amplitude": problem.amplitude, "fit_points": problem.fit_points, "fit_degree": problem.fit_degree,
                     "optimal": dict(problem.optimal.__dict__), "rtol": problem.rtol},
         "fit": {k: v for k, v in fit.as_dict().items() if k != "samples"},
         "period": out["period"], "surrogate": out["surrogate_source"], "timings": out["timings"],

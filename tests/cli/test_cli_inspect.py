@@ -30,8 +30,11 @@ def test_cli_inspect_rotate_writes_gait_files(cli_surrogate, tmp_path, capsys):
     assert info["achieved_bem"][2] == pytest.approx(0.785398, abs=5e-3)
     assert info["min_clearance"] >= info["swimmer"]["clearance"]
     assert (out / "gait.png").stat().st_size > 1000
-    data = np.loadtxt(out / "gait.csv", delimiter=",", skiprows=1)
-    assert data.shape == (101, 8) and data[-1, 0] == pytest.approx(3.0)
+    lines = [line for line in (out / "gait.csv").read_text().splitlines() if not line.startswith("#")]  # metadata
+    assert lines[0].split(",")[5:] == ["x_bem", "y_bem", "beta_bem", "x_surrogate", "y_surrogate", "beta_surrogate"]
+    data = np.loadtxt(lines[1:], delimiter=",")
+    assert data.shape == (101, 11) and data[-1, 0] == pytest.approx(3.0)
+    assert np.allclose(data[-1, 5:8], info["achieved_bem"]) and np.allclose(data[-1, 8:], info["achieved_surrogate"], atol=1e-6)
     # the CSV re-simulates (gaitopt simulate) to the pose stored in the JSON
     rc = main(["simulate", str(out / "gait.csv"), "--decoupled", "--json"])
     final = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["final_pose"]

@@ -73,7 +73,7 @@ def test_simulate_coupled_open_path(tmp_path, capsys):
     t = np.linspace(0.0, 1.0, 5)
     th = np.c_[-1.5 + 0.46 * np.cos(t), 1.5 - 0.46 * np.sin(t)]
     f.write_text("t,theta1,theta2\n" + "\n".join(",".join(repr(float(v)) for v in row) for row in np.c_[t, th]) + "\n")
-    rc, out, err = run(["simulate", f, "--json", "--rtol", "1e-10"], capsys)
+    rc, out, err = run(["simulate", f, "--json", "--rtol", "1e-10", "--links", "3"], capsys)  # no gait.json: the body is given
     assert rc == 0 and err == ""
     d = json.loads(out)
     assert d["closed"] is False and d["swimmer"]["hydrodynamics"] == "coupled"

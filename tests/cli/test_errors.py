@@ -20,6 +20,7 @@ import gaitopt.cli.connection
 import gaitopt.cli.inspect
 import gaitopt.cli.reproduce
 import gaitopt.cli.solve
+import gaitopt.cli.sweep
 import gaitopt.cli.table
 import gaitopt.cli.track
 from gaitopt.cli import main
@@ -62,6 +63,7 @@ def never(*args, **kwargs):
 COMMANDS = {  # argv before --out, the function that would start the computation
     "solve": (["solve", ROOT / "problems/rotate_pi4.toml"], (gaitopt.cli.solve, "surrogate_for")),
     "compare": (["compare", ROOT / "problems/rotate_pi4.toml"], (gaitopt.cli.compare, "compare_problem")),
+    "sweep": (["sweep", ROOT / "problems/rotate_pi4.toml", "--set", "target.beta=0.5,0.6"], (gaitopt.cli.sweep, "surrogate_for")),
     "track": (["track", ROOT / "problems/track_circle.toml"], (gaitopt.cli.track, "solve_track")),
     "track --sweep": (["track", ROOT / "problems/track_circle.toml", "--sweep", "1"], (gaitopt.cli.track, "problem_surrogate")),
     "inspect": (["inspect", "rotate", "--beta", "0.5"], (gaitopt.cli.inspect, "surrogate_for")),
@@ -214,7 +216,7 @@ def test_problem_name_cannot_leave_results(name, kind, tmp_path, monkeypatch, ca
     monkeypatch.setattr(gaitopt.cli.solve, "surrogate_for", never)
     monkeypatch.setattr(gaitopt.cli.track, "solve_track", never)
     rc, _, err = run([kind, "p.toml"], capsys)
-    assert rc == 2 and "name = " in one_line_error(err) and "results/<name>" in err
+    assert rc == 2 and "name = " in one_line_error(err) and "gaitopt-out/<name>" in err
     assert os.listdir(tmp_path) == ["p.toml"]
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -48,10 +49,12 @@ def test_compare_writes_both_gaits(surrogate, tmp_path):
         assert G["period"] == pytest.approx(2 * math.pi)
         assert G["achieved_bem"][2] == pytest.approx(math.pi / 4, abs=5e-3)  # both turn the body by pi/4 (BEM)
         assert G["min_clearance"] >= 0.99 * G["clearance_required"]
-        csv = np.loadtxt(G["gait_csv"], delimiter=",", skiprows=1)
-        assert csv.shape == (65, 8)
-        # inspection gaits export BEM poses; `gaitopt solve` exports the surrogate's (close to the BEM's)
-        assert np.allclose(csv[-1, 5:], G["achieved_bem"], atol=1e-9 if key == "inspection" else 2e-2)
+        lines = [line for line in Path(G["gait_csv"]).read_text().splitlines() if not line.startswith("#")]  # metadata
+        csv = np.loadtxt(lines[1:], delimiter=",")
+        assert csv.shape == (65, 11) and lines[0].split(",")[5:8] == ["x_bem", "y_bem", "beta_bem"]
+        # both gaits export the BEM poses first, then the surrogate's (close to the BEM's)
+        assert np.allclose(csv[-1, 5:8], G["achieved_bem"], atol=1e-9)
+        assert np.allclose(csv[-1, 8:], G["achieved_bem"], atol=2e-2)
     assert data["inspection"]["kind"] == "circle" and data["inspection"]["params"]["centre"] == [-1.5, 1.5]
     # the two gaits differ, and the optimum is no costlier under its own objective
     assert not np.allclose(data["optimal"]["achieved_bem"][:2], data["inspection"]["achieved_bem"][:2], atol=1e-3)

@@ -63,6 +63,8 @@ def test_stem(tmp_path, gait):
 
 def test_gait_checks_shapes():
     with pytest.raises(ValueError, match=r"Gait\.theta must have shape \(3, 2\)"):
+        Gait(np.zeros(3), np.zeros((2, 2)), np.zeros((3, 2)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match=r"Gait\.dtheta must have shape \(3, 3\)"):  # k angles: theta's
         Gait(np.zeros(3), np.zeros((3, 3)), np.zeros((3, 2)), np.zeros((3, 3)))
     with pytest.raises(ValueError, match=r"Gait\.poses"):
         Gait(np.zeros(3), np.zeros((3, 2)), np.zeros((3, 2)), np.zeros((2, 3)))

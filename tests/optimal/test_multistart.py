@@ -124,3 +124,26 @@ def test_ctrl_c_stops_cleanly_without_worker_tracebacks(multistart_process):
     assert proc.returncode == 130 and out.rstrip().endswith("interrupted")
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert not any(_alive(w) for w in workers)
+
+
+def _ellipse(centre, radii, n=160, phase=0.0, direction=1.0):
+    t = phase + direction * np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return np.c_[centre[0] + radii[0] * np.cos(t), centre[1] + radii[1] * np.sin(t)]
+
+
+def test_same_loop_shifted_reversed_or_mirrored_is_one_minimum_and_another_loop_is_not():
+    from gaitopt.optimal.multistart import group_loops, same_loop
+
+    a = _ellipse((1.0, -0.4), (0.5, 0.25))
+    shifted = _ellipse((1.0, -0.4), (0.5, 0.25), phase=0.37)  # a phase between the samples
+    reversed_ = _ellipse((1.0, -0.4), (0.5, 0.25), phase=1.1, direction=-1.0)
+    negated = -_ellipse((1.0, -0.4), (0.5, 0.25), phase=2.0)
+    swapped = _ellipse((1.0, -0.4), (0.5, 0.25), phase=0.9)[:, ::-1]
+    other = _ellipse((1.0, -0.4), (0.5, 0.28))  # 0.03 rad fatter: another loop
+    assert same_loop(a, shifted, 1e-2) == "same" and same_loop(a, reversed_, 1e-2) == "same"
+    assert same_loop(a, negated, 1e-2) == "negate" and same_loop(a, swapped, 1e-2) == "swap"
+    assert same_loop(a, other, 1e-2) is None
+    cost = 0.2288
+    loops = [(cost, a), (cost * (1 + 3e-8), shifted), (cost, reversed_), (cost * (1 - 3e-8), negated),
+             (cost, swapped), (cost, other), (1.5 * cost, a.copy())]
+    assert group_loops(loops) == [[0, 1, 2, 3, 4], [5], [6]]  # equal loops of another cost are another minimum

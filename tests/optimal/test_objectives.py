@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import trapezoid
 
-from gaitopt.optimal.objectives import gait_costs, torques
+from gaitopt.optimal.objectives import UNITS, body_scales, cost_report, gait_costs, torques
 
 
 def test_torque_formula_matches_euler_lagrange():
@@ -63,3 +63,24 @@ def test_gait_costs_energy_and_torque_consistency(coarse_surrogate):
     c2 = gait_costs(t, th, dth, coarse_surrogate)  # accelerations by finite differences
     assert c2["torque"] == pytest.approx(c["torque"], rel=1e-3)
 
+
+
+def test_cost_report_units_and_normalised_forms_do_not_depend_on_the_period(coarse_surrogate, swimmer):
+    # the same loop run in periods 2 pi and 5: the raw costs change (J ~ 1/T, 1/T^3), the normalised ones do not
+    reports = []
+    for T in (2 * np.pi, 5.0):
+        t = np.linspace(0, T, 801)
+        w = 2 * np.pi / T
+        th = np.c_[-1.0 + 0.3 * np.cos(w * t), 1.0 - 0.3 * np.sin(w * t)]
+        dth = w * np.c_[-0.3 * np.sin(w * t), -0.3 * np.cos(w * t)]
+        ddth = w * w * np.c_[-0.3 * np.cos(w * t), 0.3 * np.sin(w * t)]
+        reports.append(cost_report(gait_costs(t, th, dth, coarse_surrogate, ddtheta=ddth), T, swimmer))
+    a, b = reports
+    assert {k: v["unit"] for k, v in a.items()} == UNITS
+    assert a["path"]["normalised"] == pytest.approx(0.09, rel=1e-9)  # a circle of radius 0.3: mean |theta'|^2 / w^2 = 0.3^2
+    for name in ("path", "energy", "torque"):
+        assert b[name]["value"] != pytest.approx(a[name]["value"], rel=1e-3)
+        assert b[name]["normalised"] == pytest.approx(a[name]["normalised"], rel=1e-6)
+    m, L = body_scales(swimmer)
+    assert m == pytest.approx(3 * np.pi * swimmer.a * swimmer.b) and L == pytest.approx(4 * swimmer.l + 2 * swimmer.a)
+    assert a["energy"]["normalised"] == pytest.approx(a["energy"]["value"] * 2 * np.pi / (4 * np.pi**2 * m * L * L))

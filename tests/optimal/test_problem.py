@@ -67,8 +67,8 @@ def test_defaults_from_minimal_dict():
 def test_parse_swimmer_shared_helper():
     sw = parse_swimmer({"links": 2, "hydrodynamics": "decoupled", "clearance": 0.5}, "t.toml")
     assert (sw.links, sw.hydrodynamics, sw.clearance) == (2, "decoupled", 0.5)
-    with pytest.raises(UserError, match=r"^t.toml: swimmer.links = 4: an integer in \[2, 3\] is allowed$"):
-        parse_swimmer({"links": 4}, "t.toml")
+    with pytest.raises(UserError, match=r"^t.toml: swimmer.links = 7: an integer in \[2, 6\] is allowed$"):
+        parse_swimmer({"links": 7}, "t.toml")
 
 
 BAD = [
@@ -86,7 +86,7 @@ BAD = [
     ('[target]\n', "target = {}: at least one of x, y, beta is required"),
     ("objective = \"speed\"\n[target]\nbeta = 1.0\n", "objective = 'speed': one of \"path\", \"energy\", \"torque\""),
     ("name = \"a b\"\n[target]\nbeta = 1.0\n", "name = 'a b': letters, digits"),
-    ("[target]\nbeta = 1.0\n[swimmer]\nlinks = 4\n", "swimmer.links = 4: an integer in [2, 3] is allowed"),
+    ("[target]\nbeta = 1.0\n[swimmer]\nlinks = 7\n", "swimmer.links = 7: an integer in [2, 6] is allowed"),
     ("[target]\nbeta = 1.0\n[swimmer]\nhydrodynamics = \"wet\"\n", "swimmer.hydrodynamics = 'wet': one of"),
     ("[target]\nbeta = 1.0\n[solver]\nstarts = 0\n", "solver.starts = 0: an integer in [1, 1000] is allowed"),
     ("[target]\nbeta = 1.0\n[solver]\ntol = 0.5\n", "solver.tol = 0.5: a finite number"),

@@ -13,6 +13,7 @@ import gaitopt.cli.solve
 from gaitopt import Swimmer
 from gaitopt.cli import main
 from gaitopt.io.gaitfile import read_gait_npz
+from gaitopt.io.sysplotter import read_sysplotter
 from gaitopt.optimal.multistart import solve_problem
 from gaitopt.optimal.problem import load_problem
 
@@ -42,7 +43,7 @@ def solved(tmp_path_factory, coarse_surrogate):
     mp = pytest.MonkeyPatch()
     mp.setattr(gaitopt.cli.solve, "surrogate_for", lambda swimmer: sur)
     try:
-        code = main(["solve", str(path), "--out", str(root / "out"), "--workers", "1"])
+        code = main(["solve", str(path), "--out", str(root / "out"), "--workers", "1", "--sysplotter"])
     finally:
         mp.undo()
     return code, root / "out", sur, path
@@ -52,7 +53,7 @@ def test_solve_writes_all_outputs(solved):
     code, out, _, _ = solved
     assert code == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["gait.csv", "gait.json", "gait.mat", "gait.npz", "gait.png", "ipopt.log"]
+    assert names == ["gait.csv", "gait.json", "gait.mat", "gait.npz", "gait.png", "gait_sysplotter.mat", "ipopt.log"]
     assert not any(p.name.startswith(".") for p in out.iterdir())  # no temporary files left
     info = json.loads((out / "gait.json").read_text())
     assert info["problem"]["name"] == "turn" and info["target"] == {"beta": pytest.approx(np.pi / 4)}
@@ -68,18 +69,25 @@ def test_solve_writes_all_outputs(solved):
 
 def test_exports_agree_and_mat_has_alpha(solved):
     _, out, _, _ = solved
-    csv = np.loadtxt(out / "gait.csv", delimiter=",", skiprows=1)
-    header = (out / "gait.csv").read_text().splitlines()[0]
-    assert header == "t,theta1,theta2,dtheta1,dtheta2,x,y,beta"
+    lines = (out / "gait.csv").read_text().splitlines()
+    meta = [line for line in lines if line.startswith("#")]  # the body, units and poses (read_csv_metadata)
+    csv = np.loadtxt(out / "gait.csv", delimiter=",", skiprows=len(meta) + 1)
+    assert lines[len(meta)] == ("t,theta1,theta2,dtheta1,dtheta2,x_bem,y_bem,beta_bem,"
+                                "x_surrogate,y_surrogate,beta_surrogate")
     g = read_gait_npz(out / "gait.npz")
-    assert np.array_equal(csv, g.table())
+    assert np.array_equal(csv, g.table()) and g.model == "bem"
+    assert g.link_poses.shape == (g.t.size, 3, 3) and np.allclose(g.link_poses[:, 1], g.poses)
     m = loadmat(out / "gait.mat")
     assert np.array_equal(m["alpha1"].ravel(), g.theta[:, 0]) and np.array_equal(m["t"].ravel(), g.t)
     info = json.loads((out / "gait.json").read_text())
     assert np.allclose(info["samples"]["theta"], g.theta)
-    assert np.allclose(g.poses[-1], info["achieved"]["surrogate"])
+    assert np.allclose(g.poses[-1], info["achieved"]["bem"])
+    assert np.allclose(g.other_poses["surrogate"][-1], info["achieved"]["surrogate"])
+    assert info["body"]["hydrodynamics"] == "decoupled" and info["units"]["angle"] == "rad"
     assert np.allclose(g.theta[0], g.theta[-1])  # closed loop, uniform grid
     assert np.allclose(np.diff(g.t), g.t[1] - g.t[0])
+    sc = read_sysplotter(out / "gait_sysplotter.mat")  # --sysplotter: the shape change as sysplotter saves it
+    assert sc.closed and np.array_equal(sc.theta, g.theta) and np.array_equal(sc.t, g.t)
 
 
 def test_csv_round_trip_through_gaitopt_simulate(solved, capsys):

@@ -245,3 +245,15 @@ def test_added_masses_batch_equals_added_mass_of_each_configuration():
     with pytest.raises(OverlapError, match="bodies 0 and 1") as err:
         added_masses(1.0, 1.0, centers, np.zeros((2, 2)))
     assert err.value.index == 1
+
+
+@pytest.mark.parametrize("phi", np.linspace(-np.pi, np.pi, 13))
+def test_added_mass_is_invariant_under_a_rotation_of_the_whole_configuration(phi):
+    """Two links end to end (gap 4), the pair turned by ``phi``: the blocks are in each link's own
+    frame, so the added mass must not change.  Turned by more than ~2.1 rad the exterior map took
+    the wrong square-root branch where ``Im z = -0.0`` (points straight behind a link turned by
+    pi) and the BEM refused the configuration as overlapping."""
+    u = np.array([np.cos(phi), np.sin(phi)])
+    pair = [Ellipse(14.5, 1.45, (0.0, 0.0), phi), Ellipse(14.5, 1.45, tuple(-33.0 * u), phi)]
+    ref = added_mass([Ellipse(14.5, 1.45, (0.0, 0.0), 0.0), Ellipse(14.5, 1.45, (-33.0, 0.0), 0.0)])
+    np.testing.assert_allclose(added_mass(pair), ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())

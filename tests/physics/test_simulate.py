@@ -90,7 +90,9 @@ def test_shape_path_from_samples_periodicity_and_errors():
     with pytest.raises(ValueError, match="increasing"):
         ShapePath.from_samples(t[::-1], closed)
     with pytest.raises(ValueError, match="shape"):
-        ShapePath.from_samples(t, closed[:, :1])
+        ShapePath.from_samples(t, closed[:, 0])  # samples (m, n_shape): any n (a chain's N - 1), never 1-D
+    with pytest.raises(ValueError, match="shape"):
+        ShapePath.from_samples(t[:-1], closed)
     with pytest.raises(ValueError):
         simulate(DEC3, [0.0, 0.0], PAPER_LOOP)
 

@@ -67,8 +67,9 @@ def test_component_index():
 def test_symmetric_limit():
     Z = np.array([1.0, -4.0, np.nan, 100.0])
     ok = np.array([True, True, True, False])
-    assert symmetric_limit(Z, ok, q=100) == 4.0  # invalid and non-finite values ignored
-    assert symmetric_limit(Z, np.zeros(4, bool)) == 1.0
+    assert symmetric_limit(Z, ok) == 4.0  # invalid and non-finite values ignored
+    assert symmetric_limit(Z, np.zeros(4, bool)) == 100.0  # none valid: every finite value
+    assert symmetric_limit(np.array([np.nan, 0.0]), np.ones(2, bool)) == 1.0  # nothing to scale by
 
 
 def test_gait_figure_for_gait_png(loop_gait):

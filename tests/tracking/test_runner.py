@@ -72,8 +72,9 @@ def test_cli_writes_all_outputs(tmp_path, coarse_surrogate, monkeypatch, capsys)
         for ext in ("json", "npz", "mat", "gif"):
             assert (out / f"{m}.{ext}").stat().st_size > 0
         # the CSV's poses are the direct model's motion: re-simulating the CSV gives its last pose
-        data = np.loadtxt(out / e["shape_csv"], delimiter=",", skiprows=1)
-        assert data.shape[1] == 8
+        lines = [line for line in (out / e["shape_csv"]).read_text().splitlines() if not line.startswith("#")]
+        data = np.loadtxt(lines[1:], delimiter=",")
+        assert data.shape[1] == 8 and lines[0].endswith("x_bem,y_bem,beta_bem")
     for name in ("tracking.png", "fit.png", "desired_path.csv", "fit.json", "ipopt.log"):
         assert (out / name).is_file()
     assert "max error" in capsys.readouterr().out
