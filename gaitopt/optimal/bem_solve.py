@@ -20,6 +20,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 
+import numpy as np
+
 from gaitopt.optimal.bem_nlp import BemOCP, wave_loops
 from gaitopt.optimal.feasibility import exact_gap, required_gap
 from gaitopt.optimal.ipopt import explain_status
@@ -74,7 +76,7 @@ def solve_bem(problem: Problem, starts: int | None = None, initial_guesses: Sequ
             say(raw["log"].rstrip("\n"))
     converged = [r for r in results if r[1]["success"]]
     index, best = (min(converged, key=lambda r: r[1]["objective"]) if converged
-                   else min(results, key=lambda r: r[1]["constraint_violation"]))
+                   else min(results, key=lambda r: np.nan_to_num(r[1]["constraint_violation"], nan=np.inf)))
     sol = solution_from_raw(ocp, best, label=labels[index])
     sol.local_minima = distinct_minima(results, ocp)
     sol.best_start = index

@@ -31,7 +31,7 @@ from gaitopt.optimal.problem import Problem, Target
 from gaitopt.optimal.trajectory import Trajectory
 from gaitopt.physics.bem import OverlapError
 from gaitopt.physics.motion import simulate
-from gaitopt.physics.reconstruct import bem_tolerance
+from gaitopt.physics.reconstruct import IntegrationError, bem_tolerance
 from gaitopt.physics.swimmer import InvalidShapeError
 from gaitopt.plotting.common import figure_png
 from gaitopt.plotting.gait import gait_figure
@@ -138,7 +138,7 @@ class Solution:
         theta = tr.theta(t)
         if self.problem.gait.closed:
             theta[-1] = theta[0]
-        poses = simulate(self.surrogate, t, theta, **SIMULATION)
+        poses = simulate_recorded(self.surrogate, t, theta, SIMULATION, self.timings, "gait_integrator")
         return Gait(t, theta, tr.dtheta(t), poses)
 
     @property
@@ -211,7 +211,8 @@ class Solution:
         bem = sw.with_(tol=bem_tolerance(settings["rtol"]))  # as accurate as the verification needs
         bar = Progress(1.0, "BEM verification")
         try:  # the gap is checked above; the BEM itself only needs the links apart
-            poses = simulate(_Unchecked(bem), g.t, g.theta, **settings, progress=lambda f: bar.update(f - bar.done))
+            poses = simulate_recorded(_Unchecked(bem), g.t, g.theta, settings, self.timings, "verify_integrator",
+                                      progress=lambda f: bar.update(f - bar.done))
         except (InvalidShapeError, OverlapError) as err:
             poses = np.full((g.t.size, 3), np.nan)
             self.verify_error = str(err)
@@ -397,6 +398,17 @@ def describe_active(active: dict | None) -> str:
             value, sens = f"{c['value']:.4g}", f"{c['d_objective']:.4g}"
         parts.append(f"{key} = {value} ({where}{more}), dJ/d{key} = {sens}")
     return " | ".join(parts) if parts else "none (the optimum is inside the shape box, clearance and rate bounds)"
+
+
+def simulate_recorded(model, t, theta, settings: dict, record: dict, key: str, **kw):
+    """:func:`~gaitopt.physics.motion.simulate` with ``settings``; where the Magnus integrator does not
+    reach ``rtol`` within its evaluation budget (a rough path), scipy's DOP853 at the same tolerances
+    instead, and ``record[key]`` says so (gait.json ``timings``)."""
+    try:
+        return simulate(model, t, theta, **settings, **kw)
+    except IntegrationError as err:
+        record[key] = f"DOP853 (the Magnus integrator: {err})"
+        return simulate(model, t, theta, **{**settings, "method": "DOP853"})
 
 
 class _Unchecked:

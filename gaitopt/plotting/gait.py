@@ -150,4 +150,4 @@ def _start_and_end(ax, swimmer, theta: NDArray, poses: NDArray, paper: bool) -> 
     draw_swimmer(ax, swimmer, theta[0], poses[0], facecolor="0.8", alpha=0.5)
     draw_swimmer(ax, swimmer, theta[-1], poses[-1], facecolor="tab:orange", alpha=0.5)
     body_path(ax, poses)
-    ax.set_title("middle link's path (start grey, end orange)")
+    ax.set_title("body frame's path (start grey, end orange)")
